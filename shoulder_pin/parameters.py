@@ -1,0 +1,474 @@
+"""Model parameters: one TOML data file, loaded into frozen dataclasses and validated.
+
+The file (``shoulder_pin/data/default.toml``) keeps Table 1 of the paper in the table's own axes
+and units; the loader maps it once onto the model frame (x anterior, y superior, z lateral, origin
+at the glenohumeral centre: ``x = Y_table, y = Z_table, z = X_table``) and converts to SI.
+
+Every field is addressed by its file key (``"muscles.MD.pcsa_cm2"``, ``"rhythm.scapular_ratio"``),
+which is also how overrides are written, from Python and from the command line
+(``--set rhythm.scapular_ratio=0.5``). A bad value raises :class:`ParameterError` naming that key.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import sys
+from collections.abc import Mapping
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shoulder_pin.errors import ParameterError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+MUSCLE_NAMES: tuple[str, ...] = ("MD", "AD", "PD", "SS", "SC", "IS")
+"""The six muscles of the paper, in the paper's order."""
+
+COST_WEIGHTINGS: tuple[str, ...] = ("stress", "force_per_pcsa", "force")
+"""E = diag(1/PCSA^2) (Eq. 7), diag(1/PCSA), identity (both named in the Discussion)."""
+
+FORCE_SIDES: tuple[str, ...] = ("origin", "insertion")
+"""Which segment of a wrapped muscle gives the direction of its force in Eq. 18."""
+
+# Table axes (X lateral, Y anterior, Z superior) -> model axes (x anterior, y superior, z lateral).
+TABLE_TO_MODEL = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+"""Rotation matrix p_model = TABLE_TO_MODEL @ p_table (a proper rotation, det = +1)."""
+
+# (lo, hi) plausible ranges, in file units. Out of range is an error that names the key; the ranges
+# are wide enough for any human shoulder but catch unit mix-ups (metres written as millimetres).
+_SCALARS: dict[str, tuple[float, float, str]] = {
+    "arm.weight_N": (1.0, 500.0, "N"),
+    "arm.com_distance_m": (0.01, 1.5, "m"),
+    "arm.inertia_longitudinal_kgm2": (0.0, 5.0, "kg m^2"),
+    "arm.inertia_transverse_kgm2": (0.0, 5.0, "kg m^2"),
+    "body.weight_N": (50.0, 5000.0, "N"),
+    "body.gravity_mps2": (0.1, 100.0, "m/s^2"),
+    "rhythm.scapular_ratio": (0.0, 0.95, "-"),
+    "recruitment.fick_k_N_per_cm2": (1.0, 500.0, "N/cm^2"),
+    "recruitment.f_min_N": (0.0, 1000.0, "N"),
+    "reaction.glenoid_inferior_tilt_deg": (-45.0, 45.0, "deg"),
+    "reaction.glenoid_posterior_tilt_deg": (-45.0, 45.0, "deg"),
+    "load.mass_kg": (0.0, 200.0, "kg"),
+    "load.distance_m": (0.0, 2.0, "m"),
+}
+_MUSCLE_SCALARS: dict[str, tuple[float, float, str]] = {
+    "pcsa_cm2": (0.1, 200.0, "cm^2"),
+    "wrap_radius_mm": (1.0, 200.0, "mm"),
+}
+_POINT_NORM_MM = (1.0, 1000.0)
+_STRINGS: dict[str, tuple[str, ...] | None] = {
+    "model.name": None,
+    "model.table_axes": None,
+    "model.table_to_model": ("x=Y, y=Z, z=X",),
+    "recruitment.cost_weighting": COST_WEIGHTINGS,
+    "reaction.force_side": FORCE_SIDES,
+}
+_MUSCLE_KEYS = ("long_name", "pcsa_cm2", "insertion_mm", "origin_mm", "wrap_radius_mm")
+
+
+@dataclasses.dataclass(frozen=True)
+class MuscleParameters:
+    """One muscle of Table 1, in the model frame and SI units.
+
+    Attributes:
+        name: short name (MD, AD, PD, SS, SC, IS).
+        long_name: anatomical name.
+        pcsa_m2: physiological cross-section area [m^2].
+        origin_scapula_m: origin in the scapula frame (equal to the fixed frame at the initial
+            pose), shape (3,) [m].
+        insertion_humerus_m: insertion in the humerus frame, shape (3,) [m].
+        wrap_radius_m: radius of the wrapping sphere centred on the joint [m].
+    """
+
+    name: str
+    long_name: str
+    pcsa_m2: float
+    origin_scapula_m: tuple[float, float, float]
+    insertion_humerus_m: tuple[float, float, float]
+    wrap_radius_m: float
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelParameters:
+    """All parameters of the model, SI units, model frame (x anterior, y superior, z lateral).
+
+    Build it with :func:`load_parameters`; change it with :meth:`with_overrides`, which validates
+    the result as a file would be.
+
+    Attributes:
+        name: a label for the parameter set.
+        muscles: the muscles, in the order of the columns of B and W.
+        arm_mass_kg: arm mass m = weight / g [kg].
+        com_distance_m: distance d of the arm's centre of mass from the joint centre [m].
+        inertia_longitudinal_kgm2: I_l, about the humeral long axis, at the centre of mass [kg m^2].
+        inertia_transverse_kgm2: I_t, about a transverse axis, at the centre of mass [kg m^2].
+        body_weight_N: body weight BW used for % BW [N].
+        gravity_mps2: magnitude of gravity, acting along -y [m/s^2].
+        scapular_ratio: rhythm k; the scapula turns by k * theta about x [-].
+        fick_k_N_per_m2: Fick's law constant, F_max = k * PCSA [N/m^2].
+        f_min_N: lower bound of every muscle force [N].
+        cost_weighting: one of :data:`COST_WEIGHTINGS`.
+        force_side: one of :data:`FORCE_SIDES`.
+        glenoid_inferior_tilt_rad: inferior inclination of the glenoid normal [rad].
+        glenoid_posterior_tilt_rad: posterior inclination of the glenoid normal [rad].
+        load_mass_kg: point mass in the hand [kg].
+        load_distance_m: its distance from the joint centre along the humeral axis [m].
+        source: where the parameters came from (file path or "default").
+    """
+
+    name: str
+    muscles: tuple[MuscleParameters, ...]
+    arm_mass_kg: float
+    com_distance_m: float
+    inertia_longitudinal_kgm2: float
+    inertia_transverse_kgm2: float
+    body_weight_N: float
+    gravity_mps2: float
+    scapular_ratio: float
+    fick_k_N_per_m2: float
+    f_min_N: float
+    cost_weighting: str
+    force_side: str
+    glenoid_inferior_tilt_rad: float
+    glenoid_posterior_tilt_rad: float
+    load_mass_kg: float
+    load_distance_m: float
+    source: str = "default"
+    raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def muscle_names(self) -> tuple[str, ...]:
+        """Muscle names in column order."""
+        return tuple(m.name for m in self.muscles)
+
+    @property
+    def n_muscles(self) -> int:
+        """Number of muscles."""
+        return len(self.muscles)
+
+    @cached_property
+    def origins_scapula_m(self) -> np.ndarray:
+        """Origins in the scapula frame, shape (n_muscles, 3) [m], read-only."""
+        return _readonly(np.array([m.origin_scapula_m for m in self.muscles]))
+
+    @cached_property
+    def insertions_humerus_m(self) -> np.ndarray:
+        """Insertions in the humerus frame, shape (n_muscles, 3) [m], read-only."""
+        return _readonly(np.array([m.insertion_humerus_m for m in self.muscles]))
+
+    @cached_property
+    def wrap_radii_m(self) -> np.ndarray:
+        """Wrapping sphere radii, shape (n_muscles,) [m], read-only."""
+        return _readonly(np.array([m.wrap_radius_m for m in self.muscles]))
+
+    @cached_property
+    def pcsa_m2(self) -> np.ndarray:
+        """PCSA, shape (n_muscles,) [m^2], read-only."""
+        return _readonly(np.array([m.pcsa_m2 for m in self.muscles]))
+
+    @cached_property
+    def f_max_N(self) -> np.ndarray:
+        """Maximal forces F_max = k * PCSA (Fick's law), shape (n_muscles,) [N], read-only."""
+        return _readonly(self.fick_k_N_per_m2 * self.pcsa_m2)
+
+    @cached_property
+    def f_min_vector_N(self) -> np.ndarray:
+        """Lower force bounds, shape (n_muscles,) [N], read-only."""
+        return _readonly(np.full(self.n_muscles, self.f_min_N))
+
+    @cached_property
+    def cost_diagonal(self) -> np.ndarray:
+        """Diagonal of the cost weight E, shape (n_muscles,), in the PCSA's cm^2 units.
+
+        ``stress``: 1/PCSA^2 [cm^-4]; ``force_per_pcsa``: 1/PCSA [cm^-2]; ``force``: 1. Only the
+        ratios matter to the optimum; cm^2 keeps the entries near 1 for the solver.
+        """
+        pcsa_cm2 = self.pcsa_m2 * 1e4
+        exponent = {"stress": 2.0, "force_per_pcsa": 1.0, "force": 0.0}[self.cost_weighting]
+        return _readonly(pcsa_cm2**-exponent)
+
+    @property
+    def arm_weight_N(self) -> float:
+        """Arm weight m g [N]."""
+        return self.arm_mass_kg * self.gravity_mps2
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity in the fixed frame, (0, -g, 0) [m/s^2]."""
+        return np.array([0.0, -self.gravity_mps2, 0.0])
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> ModelParameters:
+        """Return a copy with some file keys changed, validated as a file would be.
+
+        Args:
+            overrides: file key -> value in the file's units, e.g.
+                ``{"rhythm.scapular_ratio": 0.5, "muscles.MD.pcsa_cm2": 12.0}``.
+
+        Returns:
+            The new parameters; ``self`` is unchanged.
+
+        Raises:
+            ParameterError: an unknown key or a bad value, named.
+        """
+        raw = copy.deepcopy(dict(self.raw))
+        for key, value in overrides.items():
+            _set_key(raw, key, value)
+        return parameters_from_dict(raw, source=f"{self.source} + overrides")
+
+    def summary(self) -> dict[str, Any]:
+        """Every choice in force, as file keys and file units (for reports and JSON)."""
+        return _flatten(self.raw)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _set_key(raw: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node: Any = raw
+    for i, part in enumerate(parts[:-1]):
+        if not isinstance(node, dict) or part not in node:
+            raise ParameterError(
+                f"unknown parameter key {key!r}: no section {'.'.join(parts[: i + 1])!r}"
+                f" (sections: {', '.join(sorted(node)) if isinstance(node, dict) else '-'})"
+            )
+        node = node[part]
+    if not isinstance(node, dict) or parts[-1] not in node:
+        known = ", ".join(sorted(node)) if isinstance(node, dict) else "-"
+        raise ParameterError(f"unknown parameter key {key!r} (known here: {known})")
+    node[parts[-1]] = value
+
+
+def default_parameters_path() -> Path:
+    """Path of the packaged default parameter file."""
+    return Path(str(resources.files("shoulder_pin") / "data" / "default.toml"))
+
+
+def load_parameters(
+    path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> ModelParameters:
+    """Load, validate and convert a parameter file.
+
+    Args:
+        path: a TOML file in the format of ``shoulder_pin/data/default.toml``; None for the default.
+        overrides: file key -> value, applied after loading (see :meth:`ModelParameters.with_overrides`).
+
+    Returns:
+        The validated parameters.
+
+    Raises:
+        ParameterError: the file cannot be read or parsed, or a key or value is bad; the message
+            names the file and the key.
+    """
+    file = Path(path) if path is not None else default_parameters_path()
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError(f"{file}: cannot read parameter file: {exc.strerror}") from exc
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{file}: not valid TOML: {exc}") from exc
+    source = "default" if path is None else str(file)
+    try:
+        params = parameters_from_dict(raw, source=source)
+        if overrides:
+            params = params.with_overrides(overrides)
+    except ParameterError as exc:
+        if path is None:
+            raise
+        raise ParameterError(f"{file}: {exc}") from exc
+    return params
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``KEY=VALUE`` override from the command line (VALUE as a TOML value or a string).
+
+    Raises:
+        ParameterError: no ``=`` in the text.
+    """
+    if "=" not in text:
+        raise ParameterError(f"override {text!r} is not KEY=VALUE (e.g. rhythm.scapular_ratio=0.5)")
+    key, _, value = text.partition("=")
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key.strip(), parsed
+
+
+def _number(raw: Mapping[str, Any], section: str, key: str) -> float:
+    name = f"{section}.{key}"
+    if key not in raw:
+        raise ParameterError(f"missing parameter {name!r}")
+    value = raw[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} = {value!r}: must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} = {value}: must be finite")
+    return value
+
+
+def _ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) -> float:
+    section, _, key = name.rpartition(".")
+    value = _number(raw, section, key)
+    if not lo <= value <= hi:
+        raise ParameterError(
+            f"{name} = {value:g} {unit}: out of the plausible range [{lo:g}, {hi:g}] {unit}"
+            " (check the unit)"
+        )
+    return value
+
+
+def _point(raw: Mapping[str, Any], name: str) -> np.ndarray:
+    section, _, key = name.rpartition(".")
+    if key not in raw:
+        raise ParameterError(f"missing parameter {name!r}")
+    value = raw[key]
+    if (
+        not isinstance(value, (list, tuple))
+        or len(value) != 3
+        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
+    ):
+        raise ParameterError(f"{name} = {value!r}: must be a list of three numbers [X, Y, Z] in mm")
+    p = np.array(value, dtype=float)
+    if not np.all(np.isfinite(p)):
+        raise ParameterError(f"{name} = {value!r}: must be finite")
+    norm = float(np.linalg.norm(p))
+    lo, hi = _POINT_NORM_MM
+    if not lo <= norm <= hi:
+        raise ParameterError(
+            f"{name} = {value!r}: {norm:g} mm from the joint centre, outside [{lo:g}, {hi:g}] mm"
+            " (millimetres are declared; were metres written?)"
+        )
+    return p
+
+
+def _check_keys(node: Mapping[str, Any], allowed: tuple[str, ...] | set[str], where: str) -> None:
+    unknown = sorted(set(node) - set(allowed))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter key(s) {', '.join(repr(f'{where}.{k}') for k in unknown)}"
+            f" (allowed in [{where}]: {', '.join(sorted(allowed))})"
+        )
+
+
+def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelParameters:
+    """Validate a parsed parameter file (nested dict in file units) and convert it to SI.
+
+    Raises:
+        ParameterError: names the key at fault.
+    """
+    sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
+    _check_keys(raw, sections, "<top level>")
+    for section in sorted(sections):
+        if section not in raw or not isinstance(raw[section], Mapping):
+            raise ParameterError(f"missing section [{section}]")
+    for section in sections - {"muscles"}:
+        allowed = {n.split(".", 1)[1] for n in (*_SCALARS, *_STRINGS) if n.startswith(section + ".")}
+        _check_keys(raw[section], allowed, section)
+
+    v = {name: _ranged(raw[name.split(".")[0]], name, *spec) for name, spec in _SCALARS.items()}
+    s: dict[str, str] = {}
+    for name, choices in _STRINGS.items():
+        section, key = name.split(".")
+        if key not in raw[section]:
+            raise ParameterError(f"missing parameter {name!r}")
+        value = raw[section][key]
+        if not isinstance(value, str) or (choices is not None and value not in choices):
+            expected = "a string" if choices is None else " or ".join(repr(c) for c in choices)
+            raise ParameterError(f"{name} = {value!r}: must be {expected}")
+        s[name] = value
+
+    muscles_raw = raw["muscles"]
+    missing = [m for m in MUSCLE_NAMES if m not in muscles_raw]
+    if missing:
+        raise ParameterError(
+            f"missing muscle(s) {', '.join(missing)} in [muscles] (the model needs"
+            f" {', '.join(MUSCLE_NAMES)})"
+        )
+    _check_keys(muscles_raw, MUSCLE_NAMES, "muscles")
+    muscles = []
+    for name in MUSCLE_NAMES:
+        node = muscles_raw[name]
+        where = f"muscles.{name}"
+        if not isinstance(node, Mapping):
+            raise ParameterError(f"[{where}] must be a table")
+        _check_keys(node, _MUSCLE_KEYS, where)
+        pcsa = _ranged(node, f"{where}.pcsa_cm2", *_MUSCLE_SCALARS["pcsa_cm2"])
+        radius = _ranged(node, f"{where}.wrap_radius_mm", *_MUSCLE_SCALARS["wrap_radius_mm"])
+        points = {}
+        for key in ("origin_mm", "insertion_mm"):
+            p = _point(node, f"{where}.{key}")
+            if np.linalg.norm(p) <= radius:
+                raise ParameterError(
+                    f"{where}.{key} = {list(p)}: {np.linalg.norm(p):.3g} mm from the joint"
+                    f" centre, inside its wrapping sphere of radius {where}.wrap_radius_mm ="
+                    f" {radius:g} mm (a point must lie outside its sphere)"
+                )
+            points[key] = TABLE_TO_MODEL @ p * 1e-3
+        long_name = node.get("long_name", name)
+        if not isinstance(long_name, str):
+            raise ParameterError(f"{where}.long_name = {long_name!r}: must be a string")
+        muscles.append(
+            MuscleParameters(
+                name=name,
+                long_name=long_name,
+                pcsa_m2=pcsa * 1e-4,
+                origin_scapula_m=tuple(float(x) for x in points["origin_mm"]),
+                insertion_humerus_m=tuple(float(x) for x in points["insertion_mm"]),
+                wrap_radius_m=radius * 1e-3,
+            )
+        )
+
+    g = v["body.gravity_mps2"]
+    f_max_min = v["recruitment.fick_k_N_per_cm2"] * min(m.pcsa_m2 * 1e4 for m in muscles)
+    if v["recruitment.f_min_N"] >= f_max_min:
+        raise ParameterError(
+            f"recruitment.f_min_N = {v['recruitment.f_min_N']:g} N: must be below the smallest"
+            f" F_max = {f_max_min:g} N"
+        )
+    return ModelParameters(
+        name=s["model.name"],
+        muscles=tuple(muscles),
+        arm_mass_kg=v["arm.weight_N"] / g,
+        com_distance_m=v["arm.com_distance_m"],
+        inertia_longitudinal_kgm2=v["arm.inertia_longitudinal_kgm2"],
+        inertia_transverse_kgm2=v["arm.inertia_transverse_kgm2"],
+        body_weight_N=v["body.weight_N"],
+        gravity_mps2=g,
+        scapular_ratio=v["rhythm.scapular_ratio"],
+        fick_k_N_per_m2=v["recruitment.fick_k_N_per_cm2"] * 1e4,
+        f_min_N=v["recruitment.f_min_N"],
+        cost_weighting=s["recruitment.cost_weighting"],
+        force_side=s["reaction.force_side"],
+        glenoid_inferior_tilt_rad=math.radians(v["reaction.glenoid_inferior_tilt_deg"]),
+        glenoid_posterior_tilt_rad=math.radians(v["reaction.glenoid_posterior_tilt_deg"]),
+        load_mass_kg=v["load.mass_kg"],
+        load_distance_m=v["load.distance_m"],
+        source=source,
+        raw=copy.deepcopy(dict(raw)),
+    )
