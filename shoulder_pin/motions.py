@@ -207,7 +207,7 @@ def minimum_jerk_abduction(
 def static_pose(
     elevation_deg: float, plane_deg: float = 0.0, rotation_deg: float = 0.0, name: str = ""
 ) -> Motion:
-    """One frame at rest: phi = plane, theta = -elevation, psi = rotation (degrees in, SI inside)."""
+    """One frame at rest: phi = plane, theta = -elevation, psi = rotation (degrees in)."""
     q = np.radians([[plane_deg, -elevation_deg, rotation_deg]])
     return Motion(
         name=name or f"static-{elevation_deg:g}deg",

@@ -273,7 +273,8 @@ def load_parameters(
 
     Args:
         path: a TOML file in the format of ``shoulder_pin/data/default.toml``; None for the default.
-        overrides: file key -> value, applied after loading (see :meth:`ModelParameters.with_overrides`).
+        overrides: file key -> value, applied after loading (as
+            :meth:`ModelParameters.with_overrides`).
 
     Returns:
         The validated parameters.
@@ -344,7 +345,7 @@ def _ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) 
 
 
 def _point(raw: Mapping[str, Any], name: str) -> np.ndarray:
-    section, _, key = name.rpartition(".")
+    key = name.rpartition(".")[2]
     if key not in raw:
         raise ParameterError(f"missing parameter {name!r}")
     value = raw[key]
@@ -388,7 +389,9 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         if section not in raw or not isinstance(raw[section], Mapping):
             raise ParameterError(f"missing section [{section}]")
     for section in sections - {"muscles"}:
-        allowed = {n.split(".", 1)[1] for n in (*_SCALARS, *_STRINGS) if n.startswith(section + ".")}
+        allowed = {
+            n.split(".", 1)[1] for n in (*_SCALARS, *_STRINGS) if n.startswith(section + ".")
+        }
         _check_keys(raw[section], allowed, section)
 
     v = {name: _ranged(raw[name.split(".")[0]], name, *spec) for name, spec in _SCALARS.items()}

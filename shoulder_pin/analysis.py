@@ -1,0 +1,86 @@
+"""The pipeline over a motion: dynamics -> muscle paths -> moment arms -> recruitment -> reaction.
+
+This is the one place that strings the steps together (see the data flow in the README).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
+from shoulder_pin.moment_arms import moment_arms
+from shoulder_pin.motions import Motion
+from shoulder_pin.muscle_paths import muscle_paths
+from shoulder_pin.parameters import ModelParameters, load_parameters
+from shoulder_pin.recruitment import RecruitmentOptions, recruit
+from shoulder_pin.results import Results
+
+logger = logging.getLogger(__name__)
+
+FORMULATIONS: tuple[str, ...] = ("body", "euler")
+"""``body``: B F = M (spherical joint, no gimbal lock; default). ``euler``: W F = Q (the paper's
+literal Eq. 5, rank-revealing at theta = 0). Both give the same forces where P is invertible."""
+
+
+def analyze(
+    motion: Motion,
+    params: ModelParameters | None = None,
+    *,
+    formulation: str = "body",
+    arm: ArmModel | None = None,
+    continuous: bool = True,
+    options: RecruitmentOptions | None = None,
+) -> Results:
+    """Muscle forces and joint reaction along a motion.
+
+    Args:
+        motion: the movement (angles, velocities, accelerations).
+        params: the model; None loads the packaged defaults.
+        formulation: one of :data:`FORMULATIONS`.
+        arm: a prebuilt :class:`ArmModel` for these parameters (reused across calls).
+        continuous: keep muscle paths on their side of the spheres from frame to frame.
+        options: recruitment tolerances and solver settings.
+
+    Returns:
+        The results table and its parts.
+    """
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}")
+    params = params if params is not None else load_parameters()
+    arm = arm if arm is not None else ArmModel(params)
+    q, qd, qdd = motion.q, motion.qd, motion.qdd
+    Q = arm.generalized_forces(q, qd, qdd)
+    M = arm.body_moments(q, qd, qdd)
+    paths = muscle_paths(params, q, continuous=continuous)
+    arms = moment_arms(paths)
+    if formulation == "body":
+        A, b = arms.B, M
+    else:
+        A, b = arms.W, Q
+    rec = recruit(A, b, params.cost_diagonal, params.f_min_vector_N, params.f_max_N, options)
+    acc = arm.com_acceleration(q, qd, qdd)
+    R = joint_reaction(
+        arm.mass_kg, acc, params.gravity_vector, rec.F, paths.force_directions(params.force_side)
+    )
+    angle = angle_to_glenoid_deg(R, glenoid_normal(params, q))
+    n_bad = int(np.sum(rec.status != "solved"))
+    if n_bad:
+        logger.info("%s: %d of %d frame(s) not solved", motion.name, n_bad, motion.n_frames)
+    return Results(
+        motion=motion,
+        params=params,
+        formulation=formulation,
+        Q=Q,
+        M=M,
+        W=arms.W,
+        B=arms.B,
+        lengths_m=paths.lengths_m,
+        wrapped=paths.wrapped,
+        recruitment=rec,
+        R=R,
+        glenoid_angle_deg=angle,
+        com_acceleration=acc,
+    )

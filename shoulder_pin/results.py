@@ -1,0 +1,180 @@
+"""The results of an analysis: one tidy table per movement, with a status per frame.
+
+Columns (see :data:`BASE_COLUMNS` and :meth:`Results.columns`): time and angles, generalized
+forces Q, moment arms W in mm (the paper's sign: a negative theta row elevates), muscle forces in N
+and in % of F_max, the joint reaction R in N (fixed frame) and in % body weight, and the status of
+the frame (``solved`` or ``infeasible``; see :mod:`shoulder_pin.recruitment`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from shoulder_pin.moment_arms import ROWS
+from shoulder_pin.motions import Motion
+from shoulder_pin.parameters import ModelParameters
+from shoulder_pin.recruitment import INFEASIBLE, SOLVED, Recruitment
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+BASE_COLUMNS: tuple[str, ...] = (
+    "time_s",
+    "phi_rad",
+    "theta_rad",
+    "psi_rad",
+    "elevation_deg",
+    "Q_phi_Nm",
+    "Q_theta_Nm",
+    "Q_psi_Nm",
+)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Results:
+    """Everything computed along one motion.
+
+    Attributes:
+        motion: the input motion.
+        params: the parameters used.
+        formulation: ``"body"`` (M = B F) or ``"euler"`` (Q = W F), the constraint solved.
+        Q: generalized forces by RNEA on the Euler chain, shape (n, 3) [N m].
+        M: muscle moment in the humerus frame by RNEA on the spherical joint, shape (n, 3) [N m].
+        W: moment arms P B, shape (n, 3, m) [m]; B: body-frame moment arms, shape (n, 3, m) [m].
+        lengths_m: path lengths, shape (n, m) [m]; wrapped: wrap state, shape (n, m).
+        recruitment: forces and per-frame status.
+        R: joint reaction (scapula on humerus, fixed frame), shape (n, 3) [N].
+        glenoid_angle_deg: angle of R to the outward glenoid normal, shape (n,) [deg].
+        com_acceleration: of arm + load, shape (n, 3) [m/s^2].
+    """
+
+    motion: Motion
+    params: ModelParameters
+    formulation: str
+    Q: np.ndarray
+    M: np.ndarray
+    W: np.ndarray
+    B: np.ndarray
+    lengths_m: np.ndarray
+    wrapped: np.ndarray
+    recruitment: Recruitment
+    R: np.ndarray
+    glenoid_angle_deg: np.ndarray
+    com_acceleration: np.ndarray
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return self.motion.n_frames
+
+    @property
+    def F(self) -> np.ndarray:
+        """Muscle forces, shape (n, m) [N]."""
+        return self.recruitment.F
+
+    @property
+    def status(self) -> np.ndarray:
+        """Per-frame status, shape (n,)."""
+        return self.recruitment.status
+
+    @property
+    def F_pct_max(self) -> np.ndarray:
+        """Muscle forces in % of F_max, shape (n, m) [%]."""
+        return 100.0 * self.F / self.params.f_max_N
+
+    @property
+    def R_bw_pct(self) -> np.ndarray:
+        """|R| in % body weight, shape (n,) [%]."""
+        return 100.0 * np.linalg.norm(self.R, axis=1) / self.params.body_weight_N
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The results table as ordered columns (the CSV schema), SI units with degrees labelled."""
+        names = self.params.muscle_names
+        cols: dict[str, np.ndarray] = {
+            "time_s": self.motion.time_s,
+            "phi_rad": self.motion.q[:, 0],
+            "theta_rad": self.motion.q[:, 1],
+            "psi_rad": self.motion.q[:, 2],
+            "elevation_deg": self.motion.elevation_deg(),
+            "Q_phi_Nm": self.Q[:, 0],
+            "Q_theta_Nm": self.Q[:, 1],
+            "Q_psi_Nm": self.Q[:, 2],
+        }
+        for r, row in enumerate(ROWS):
+            for m, name in enumerate(names):
+                cols[f"W_{row}_{name}_mm"] = 1e3 * self.W[:, r, m]
+        for m, name in enumerate(names):
+            cols[f"F_{name}_N"] = self.F[:, m]
+        for m, name in enumerate(names):
+            cols[f"F_{name}_pct_max"] = self.F_pct_max[:, m]
+        for i, axis in enumerate("xyz"):
+            cols[f"R_{axis}_N"] = self.R[:, i]
+        cols["R_bw_pct"] = self.R_bw_pct
+        cols["status"] = self.status.astype(str)
+        # Extra columns: diagnostics and the body-frame quantities.
+        cols["R_glenoid_angle_deg"] = self.glenoid_angle_deg
+        for i, axis in enumerate("xyz"):
+            cols[f"M_{axis}_Nm"] = self.M[:, i]
+        cols["residual_Nm"] = self.recruitment.residual_norm_Nm
+        cols["method"] = self.recruitment.method.astype(str)
+        for m, name in enumerate(names):
+            cols[f"L_{name}_mm"] = 1e3 * self.lengths_m[:, m]
+        for m, name in enumerate(names):
+            cols[f"wrapped_{name}"] = self.wrapped[:, m].astype(float)
+        return cols
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The table of :meth:`columns` as a pandas DataFrame (needs the ``pandas`` extra)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.columns())
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers: maximum reaction (all frames, and solved frames only) and counts.
+
+        The maximum over all frames includes infeasible frames (their best-effort forces); where
+        it falls on one, ``max_R_on_infeasible_frame`` says so. Nothing is dropped silently.
+        """
+        R = self.R_bw_pct
+        k = int(np.argmax(R))
+        elev = self.motion.elevation_deg()
+        solved = self.status == SOLVED
+        out: dict[str, Any] = {
+            "max_R_bw_pct": float(R[k]),
+            "elevation_at_max_deg": float(elev[k]),
+            "time_at_max_s": float(self.motion.time_s[k]),
+            "max_R_on_infeasible_frame": bool(self.status[k] == INFEASIBLE),
+            "n_frames": self.n_frames,
+            "n_solved": int(solved.sum()),
+            "n_infeasible": int(np.sum(self.status == INFEASIBLE)),
+            "n_failed": int(np.sum(~solved & (self.status != INFEASIBLE))),
+            "n_qp": self.recruitment.n_qp,
+            "max_residual_Nm": float(self.recruitment.residual_norm_Nm.max()),
+        }
+        if solved.any():
+            ks = int(np.flatnonzero(solved)[np.argmax(R[solved])])
+            out["max_R_bw_pct_solved"] = float(R[ks])
+            out["elevation_at_max_solved_deg"] = float(elev[ks])
+        else:
+            out["max_R_bw_pct_solved"] = None
+            out["elevation_at_max_solved_deg"] = None
+        infeasible = self.status == INFEASIBLE
+        if infeasible.any():
+            out["infeasible_elevation_range_deg"] = [
+                float(elev[infeasible].min()),
+                float(elev[infeasible].max()),
+            ]
+        return out
+
+    def metadata(self) -> dict[str, Any]:
+        """Provenance for files: motion, formulation and every parameter in force."""
+        return {
+            "motion": self.motion.name,
+            "motion_metadata": dict(self.motion.metadata),
+            "formulation": self.formulation,
+            "parameters_source": self.params.source,
+            "parameters": self.params.summary(),
+        }
