@@ -1,0 +1,657 @@
+"""Recorded movements in and out: OpenSim ``.mot``/``.sto`` and CSV files, smoothing, derivatives.
+
+Reading gives a :class:`~shoulder_pin.motions.Motion` (YXY angles q = (phi, theta, psi) [rad] and
+their first and second time derivatives on a uniform time base [s]); writing gives a ``.mot`` that
+OpenSim's upper-extremity model (Holzbaur et al. 2005, MoBL-ARMS) plays directly.
+
+Column mapping (MoBL-ARMS coordinates <-> our Euler angles)
+-----------------------------------------------------------
+MoBL-ARMS builds the humerus orientation from three coordinates in degrees: ``elv_angle`` (plane
+of elevation), ``shoulder_elv`` (elevation, >= 0 up) and ``shoulder_rot`` (axial rotation), plus a
+hidden coordinate ``shoulder1_r2`` coupled to ``elv_angle`` with coefficient -1. The humerus
+orientation relative to the thorax is therefore::
+
+    R = Ry(elv_angle) R_{-x}(shoulder_elv) Ry(-elv_angle) Ry(shoulder_rot)
+      = Ry(elv_angle) Rx(-shoulder_elv) Ry(shoulder_rot - elv_angle)
+
+(thorax frame: x anterior, y superior, z lateral for the right arm, as ours). Comparing with ours,
+R = Ry(phi) Rx(theta) Ry(psi), the mapping is exact, not an approximation::
+
+    phi   = elv_angle - plane_offset
+    theta = -shoulder_elv                    (elevation > 0  <=>  theta < 0, the paper's sign)
+    psi   = shoulder_rot - elv_angle         (and back: shoulder_rot = psi + elv_angle)
+
+Evidence, from the model files (the MuJoCo conversion of MoBL_ARMS in the user-in-the-box project,
+``uitb/bm_models/mobl_arms/bm_model.xml``, which carries OpenSim's joint axes and couplings over):
+``elv_angle`` axis (0.0048, 0.9991, 0.0424) ~ +y, range -90..130 deg; ``shoulder_elv`` axis
+(-0.9983, 0.0023, 0.0589) ~ -x, range 0..180 deg, so a positive elevation swings the humeral axis
+(-y) to +z, lateral: abduction, like theta < 0 here; ``shoulder1_r2`` axis ~ +y with the equality
+``shoulder1_r2 = -1 * elv_angle``; ``shoulder_rot`` axis ~ +y (the humeral long axis, pointing
+proximally), range -90..20 deg. Positive ``shoulder_rot`` turns a forearm pointing anterior (+x,
+elbow at 90 deg) towards -z, medially: it is **internal** rotation, the same sense as our psi
+(psi < 0 external). Other code that converts to MoBL coordinates uses the same product
+``Ry(e) R_x(se) Ry(-e) R_rot(sr)``. The sternoclavicular/acromioclavicular rotations are undone by
+the ``unrotscap``/``unrothum`` phantom joints, so the three coordinates are thoraco-humeral, like
+our theta (the scapulohumeral rhythm is applied by our model, not read from the file).
+
+Plane of elevation: MoBL's ``elv_angle = 0`` is the coronal plane (abduction), 90 deg forward
+flexion; our phi = 0 is the scapular plane, positive forwards too. The scapular plane lies roughly
+:data:`SCAPULAR_PLANE_ELV_ANGLE_DEG` = 30 deg forward of the coronal plane, but that angle is
+subject-specific and not in the file, so the default ``plane_offset_deg`` is **0**: phi =
+``elv_angle`` (a recorded coronal abduction is then simulated as a scapular-plane one). Pass
+``plane_offset_deg=30`` to put the recording's coronal plane 30 deg behind our scapular plane.
+The offset only moves phi; psi uses the full ``elv_angle`` (the coupling above).
+
+``columns=("PLANE", "ELEVATION", "ROTATION")`` reads other column names with the same mapping;
+``convention="yxy"`` instead takes the three columns as our (phi, theta, psi) themselves (ISB
+YXY, theta < 0 for elevation). A column name ``"-"`` means "absent, 0". With the default names, a
+file without ``elv_angle`` or ``shoulder_rot`` reads them as 0 (logged, and listed in the
+metadata); a missing elevation column, or a missing explicitly named column, is an error.
+
+Units: ``.mot``/``.sto`` files say ``inDegrees=yes|no``; without it, the SIMM text "Angles are in
+degrees" counts as yes; otherwise ``degrees`` must be given. CSV files take the units from the
+``degrees`` argument, or from the column names if they all end in ``_deg`` or all in ``_rad``
+(``elv_angle_deg`` etc. are found for the default names). An explicit ``degrees`` overrides the
+header (logged). Radians beyond +-2 pi are refused as "values look like degrees".
+
+Time base and smoothing
+-----------------------
+The time column is ``time`` (``.mot``/``.sto``, CSV) or ``time_s`` (CSV), strictly increasing. If
+its steps vary by more than :data:`UNIFORM_RTOL` (relative), the angles are resampled onto a
+uniform grid with the median step (or ``SmoothingOptions.dt_s``) by a cubic interpolating spline
+(``scipy.interpolate.make_interp_spline``, k = 3), and the metadata says so. Then q, qd and qdd
+come from one smoother (:class:`SmoothingOptions`):
+
+* ``"savgol"`` (default): ``scipy.signal.savgol_filter`` with ``deriv`` = 0, 1, 2, a window of
+  ``window_s`` = 0.25 s (rounded to an odd number of frames, at least ``polyorder + 2``) and
+  ``polyorder`` = 3, ``mode="interp"`` (the last window's polynomial at the ends). One local cubic
+  fit gives all three, so qd and qdd are consistent with q.
+* ``"spline"``: ``scipy.interpolate.make_smoothing_spline`` (cubic, ``lam`` or GCV when ``None``)
+  and its derivatives; natural end conditions force qdd -> 0 at both ends.
+* ``"none"``: no smoothing, second-order central differences (``numpy.gradient``); for exact data.
+
+The method and its settings go into ``Motion.metadata["smoothing"]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from scipy.interpolate import make_interp_spline, make_smoothing_spline
+from scipy.signal import savgol_filter
+
+from shoulder_pin.errors import MotionError, MotionFileError
+from shoulder_pin.fileio import TextTable, parse_csv_text, parse_sto_text, write_sto
+from shoulder_pin.motions import MAX_ABS_ANGLE_RAD, Motion
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_COLUMNS: tuple[str, str, str] = ("elv_angle", "shoulder_elv", "shoulder_rot")
+"""MoBL-ARMS coordinate names: plane of elevation, elevation, axial rotation."""
+
+NO_COLUMN = "-"
+"""A column name meaning "not in the file: 0"."""
+
+SCAPULAR_PLANE_ELV_ANGLE_DEG = 30.0
+"""Approximate ``elv_angle`` of the scapular plane [deg] (subject-specific; not a default)."""
+
+UNIFORM_RTOL = 1e-3
+"""Time steps within this relative spread of their mean count as uniform (no resampling)."""
+
+MOBL_MAPPING = (
+    "phi = elv_angle - plane_offset, theta = -shoulder_elv, psi = shoulder_rot - elv_angle"
+)
+YXY_MAPPING = "phi = PLANE, theta = ELEVATION, psi = ROTATION (our YXY angles as given)"
+
+EXAMPLE_RECORDING_NAME = "example_recorded_abduction.mot"
+
+_ROLES = ("plane", "elevation", "rotation")
+_MOTION_SUFFIXES = (".mot", ".sto", ".csv")
+
+
+@dataclasses.dataclass(frozen=True)
+class SmoothingOptions:
+    """How q is smoothed and differentiated (see the module docstring).
+
+    Attributes:
+        method: ``"savgol"`` (Savitzky-Golay), ``"spline"`` (smoothing spline) or ``"none"``
+            (central differences, no smoothing).
+        window_s: Savitzky-Golay window [s]; rounded to an odd number of frames.
+        polyorder: Savitzky-Golay polynomial order (>= 2, so that qdd is not identically 0).
+        lam: smoothing-spline weight of the curvature penalty, SciPy's ``lam`` [s^3]; None
+            chooses it by generalized cross-validation.
+        dt_s: resample onto this uniform step [s]; None keeps a uniform input as is and resamples
+            a non-uniform one with its median step.
+    """
+
+    method: Literal["savgol", "spline", "none"] = "savgol"
+    window_s: float = 0.25
+    polyorder: int = 3
+    lam: float | None = None
+    dt_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in ("savgol", "spline", "none"):
+            raise MotionError(
+                f"smoothing method {self.method!r}: choose 'savgol', 'spline' or 'none'"
+            )
+        if not (math.isfinite(self.window_s) and self.window_s > 0):
+            raise MotionError(f"window_s = {self.window_s!r}: must be > 0 [s]")
+        if int(self.polyorder) != self.polyorder or self.polyorder < 2:
+            raise MotionError(f"polyorder = {self.polyorder!r}: must be an integer >= 2")
+        if self.lam is not None and not (math.isfinite(self.lam) and self.lam >= 0):
+            raise MotionError(f"lam = {self.lam!r}: must be >= 0 or None (GCV)")
+        if self.dt_s is not None and not (math.isfinite(self.dt_s) and self.dt_s > 0):
+            raise MotionError(f"dt_s = {self.dt_s!r}: must be > 0 [s] or None")
+
+    def window_frames(self, dt_s: float) -> int:
+        """Savitzky-Golay window in frames for a step ``dt_s`` [s]: odd, >= polyorder + 2."""
+        n = round(self.window_s / dt_s)
+        n = max(n, self.polyorder + 2)
+        return n if n % 2 else n + 1
+
+    def frames_needed(self, dt_s: float) -> int:
+        """Fewest frames this smoother can work on at step ``dt_s`` [s]."""
+        if self.method == "savgol":
+            return self.window_frames(dt_s)
+        if self.method == "spline":
+            return 5
+        return 3
+
+    def describe(self, dt_s: float) -> dict[str, Any]:
+        """The settings actually used at step ``dt_s`` [s], for the metadata."""
+        if self.method == "savgol":
+            n = self.window_frames(dt_s)
+            return {
+                "method": "savgol",
+                "function": "scipy.signal.savgol_filter(mode='interp', deriv=0, 1, 2)",
+                "window_s": self.window_s,
+                "window_frames": n,
+                "window_span_s": (n - 1) * dt_s,
+                "polyorder": self.polyorder,
+                "dt_s": dt_s,
+            }
+        if self.method == "spline":
+            return {
+                "method": "spline",
+                "function": "scipy.interpolate.make_smoothing_spline (cubic), derivatives",
+                "lam": "GCV" if self.lam is None else self.lam,
+                "dt_s": dt_s,
+            }
+        return {"method": "none", "function": "numpy.gradient(edge_order=2), twice", "dt_s": dt_s}
+
+
+def smooth_and_differentiate(
+    q: np.ndarray, dt_s: float, options: SmoothingOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothed q and its first two time derivatives on a uniform time base.
+
+    Args:
+        q: angles, shape (n, k) [rad], sampled every ``dt_s``.
+        dt_s: the time step [s].
+        options: the smoother.
+
+    Returns:
+        q, qd, qdd, each shape (n, k) [rad], [rad/s], [rad/s^2].
+
+    Raises:
+        MotionError: fewer frames than the smoother needs.
+    """
+    q = np.asarray(q, dtype=float)
+    n = q.shape[0]
+    need = options.frames_needed(dt_s)
+    if n < need:
+        raise MotionError(f"{n} frames: the smoother ({options.method}) needs at least {need}")
+    if options.method == "savgol":
+        w = options.window_frames(dt_s)
+        out = [
+            savgol_filter(q, w, options.polyorder, deriv=d, delta=dt_s, axis=0, mode="interp")
+            for d in (0, 1, 2)
+        ]
+        return out[0], out[1], out[2]
+    if options.method == "spline":
+        t = dt_s * np.arange(n)
+        qs, qd, qdd = (np.empty_like(q) for _ in range(3))
+        for j in range(q.shape[1]):
+            spl = make_smoothing_spline(t, q[:, j], lam=options.lam)
+            qs[:, j], qd[:, j], qdd[:, j] = spl(t), spl.derivative(1)(t), spl.derivative(2)(t)
+        return qs, qd, qdd
+    qd = np.gradient(q, dt_s, axis=0, edge_order=2)
+    return q.copy(), qd, np.gradient(qd, dt_s, axis=0, edge_order=2)
+
+
+# --------------------------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------------------------
+
+
+def _resolve_columns(
+    table: TextTable, columns: Sequence[str] | None, is_csv: bool
+) -> tuple[list[str | None], list[str]]:
+    """Labels for (plane, elevation, rotation), None where absent; and the roles set to 0."""
+    names = list(DEFAULT_COLUMNS if columns is None else columns)
+    if len(names) != 3:
+        raise MotionError(f"columns = {columns!r}: give three names (PLANE, ELEVATION, ROTATION)")
+    resolved: list[str | None] = []
+    zeroed: list[str] = []
+    for role, name in zip(_ROLES, names, strict=True):
+        name = name.strip()
+        if name == NO_COLUMN:
+            if role == "elevation":
+                raise MotionError("the elevation column cannot be '-': it is the movement")
+            resolved.append(None)
+            zeroed.append(role)
+            continue
+        candidates = [name]
+        if is_csv and columns is None:
+            candidates += [name + "_deg", name + "_rad"]
+        found = next((c for c in candidates if c in table.labels), None)
+        if found is None and columns is None and role != "elevation":
+            logger.warning("%s: no %r column: %s angle set to 0", table.path, name, role)
+            resolved.append(None)
+            zeroed.append(role)
+            continue
+        if found is None:
+            raise MotionFileError(
+                f"{table.path}: no column {name!r} for the {role} angle (line"
+                f" {table.label_line} has the columns: {', '.join(table.labels)}); choose with"
+                " --columns PLANE,ELEVATION,ROTATION ('-' for an absent one)"
+            )
+        resolved.append(found)
+    return resolved, zeroed
+
+
+def _resolve_degrees(
+    table: TextTable, labels: list[str | None], degrees: bool | None, is_csv: bool
+) -> tuple[bool, str]:
+    from_names: bool | None = None
+    if is_csv:
+        kinds = {
+            "deg" if lab.endswith("_deg") else "rad" if lab.endswith("_rad") else ""
+            for lab in labels
+            if lab is not None
+        }
+        if kinds == {"deg"}:
+            from_names = True
+        elif kinds == {"rad"}:
+            from_names = False
+        elif len(kinds) > 1 and kinds & {"deg", "rad"}:
+            raise MotionFileError(
+                f"{table.path}: the angle columns {[x for x in labels if x]} mix units"
+                " (_deg, _rad or no suffix); use one unit for all three"
+            )
+    if degrees is not None:
+        if from_names is not None and from_names != degrees:
+            raise MotionFileError(
+                f"{table.path}: the column names say {'degrees' if from_names else 'radians'}"
+                f" but {'degrees' if degrees else 'radians'} were asked for"
+            )
+        declared = table.header.get("inDegrees") if not is_csv else None
+        if declared is not None and (str(declared).lower() == "yes") != degrees:
+            logger.warning(
+                "%s: header inDegrees=%s overridden: reading %s",
+                table.path,
+                declared,
+                "degrees" if degrees else "radians",
+            )
+        return degrees, "argument"
+    if from_names is not None:
+        return from_names, "column names"
+    if not is_csv:
+        declared = table.header.get("inDegrees")
+        if declared is not None:
+            value = str(declared).strip().lower()
+            if value not in ("yes", "no"):
+                raise MotionFileError(
+                    f"{table.path}: header inDegrees={declared!r}: expected 'yes' or 'no'"
+                )
+            return value == "yes", "inDegrees header"
+        if "angles are in degrees" in str(table.header.get("comments", "")).lower():
+            return True, "header text 'Angles are in degrees'"
+        raise MotionFileError(
+            f"{table.path}: the header has no inDegrees=yes|no line; say whether the angles are"
+            " in degrees or radians (--degrees or --radians)"
+        )
+    raise MotionFileError(
+        f"{table.path}: a CSV file does not say its angle unit; give --degrees or --radians, or"
+        " name the columns *_deg or *_rad"
+    )
+
+
+def _check_time(table: TextTable, t: np.ndarray) -> None:
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise MotionFileError(
+            f"{table.path}, line {table.line_numbers[i + 1]}: time {t[i + 1]:.10g} s does not"
+            f" increase (line {table.line_numbers[i]} has {t[i]:.10g} s); time must be strictly"
+            " increasing"
+        )
+
+
+def _check_range(
+    table: TextTable, labels: list[str | None], values: list[np.ndarray], in_degrees: bool
+) -> None:
+    limit = 360.0 if in_degrees else MAX_ABS_ANGLE_RAD
+    for label, v in zip(labels, values, strict=True):
+        if label is None:
+            continue
+        big = np.flatnonzero(np.abs(v) > limit)
+        if big.size:
+            i = int(big[0])
+            hint = (
+                "values look like degrees: the file says radians (inDegrees=no or --radians);"
+                " use --degrees or correct the header"
+                if not in_degrees
+                else "beyond +-360 deg: not a joint angle"
+            )
+            raise MotionFileError(
+                f"{table.path}, line {table.line_numbers[i]}, column {label!r}: {v[i]:g}"
+                f" {'deg' if in_degrees else 'rad'}: {hint}"
+            )
+    if in_degrees:
+        peak = max((float(np.max(np.abs(v))) for v in values), default=0.0)
+        if 0.0 < peak <= MAX_ABS_ANGLE_RAD:
+            logger.warning(
+                "%s: read as degrees but no angle exceeds %.3g: are these radians?",
+                table.path,
+                peak,
+            )
+
+
+def _uniform_grid(
+    t: np.ndarray, q: np.ndarray, options: SmoothingOptions
+) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any] | None]:
+    """Uniform time base: the input if uniform (and no dt_s asked), else cubic resampling."""
+    dt = np.diff(t)
+    mean_dt = (t[-1] - t[0]) / (t.size - 1)
+    uniform = bool(np.max(np.abs(dt - mean_dt)) <= UNIFORM_RTOL * mean_dt)
+    if uniform and options.dt_s is None:
+        return t, q, float(mean_dt), None
+    step = float(options.dt_s if options.dt_s is not None else np.median(dt))
+    n_new = math.floor((t[-1] - t[0]) / step * (1 + 1e-12)) + 1
+    t_new = t[0] + step * np.arange(n_new)
+    k = min(3, t.size - 1)
+    q_new = make_interp_spline(t, q, k=k, axis=0)(t_new)
+    info = {
+        "resampled": True,
+        "reason": "dt_s requested" if uniform else "non-uniform time steps",
+        "method": f"scipy.interpolate.make_interp_spline(k={k})",
+        "input_frames": int(t.size),
+        "input_dt_min_s": float(dt.min()),
+        "input_dt_max_s": float(dt.max()),
+        "dt_s": step,
+        "output_frames": int(n_new),
+    }
+    logger.info("resampled %d frames onto %d uniform frames (dt = %g s)", t.size, n_new, step)
+    return t_new, q_new, step, info
+
+
+def read_motion_file(
+    path: str | os.PathLike[str],
+    *,
+    columns: tuple[str, str, str] | None = None,
+    degrees: bool | None = None,
+    smoothing: SmoothingOptions | None = None,
+    plane_offset_deg: float = 0.0,
+    convention: Literal["mobl", "yxy"] = "mobl",
+) -> Motion:
+    """Read a recorded movement (``.mot``, ``.sto`` or ``.csv``) into a smoothed :class:`Motion`.
+
+    Args:
+        path: the file; its suffix chooses the format.
+        columns: the (PLANE, ELEVATION, ROTATION) column names; default MoBL-ARMS's
+            ``("elv_angle", "shoulder_elv", "shoulder_rot")``; ``"-"`` for an absent one (0).
+        degrees: the angle unit; None takes it from the header (``inDegrees``) or, for CSV, from
+            ``_deg``/``_rad`` column suffixes.
+        smoothing: the smoother; default :class:`SmoothingOptions` ().
+        plane_offset_deg: subtracted from the plane column [deg] (``"mobl"`` only): the file's
+            plane-of-elevation angle of our scapular plane (see the module docstring).
+        convention: ``"mobl"`` (MoBL-ARMS coordinates, the mapping of the module docstring) or
+            ``"yxy"`` (the columns are phi, theta, psi).
+
+    Returns:
+        The motion: time_s (n,) [s] uniform, q, qd, qdd (n, 3) [rad, rad/s, rad/s^2]; metadata
+        records the file, columns, units, mapping, resampling and smoothing.
+
+    Raises:
+        MotionFileError: the file is missing, empty or malformed; the message names the file and
+            the line or column at fault (see :mod:`shoulder_pin.fileio` for the parsing errors).
+        MotionError: bad arguments (columns, smoothing options).
+    """
+    p = Path(path)
+    options = smoothing if smoothing is not None else SmoothingOptions()
+    if convention not in ("mobl", "yxy"):
+        raise MotionError(f"convention {convention!r}: choose 'mobl' or 'yxy'")
+    suffix = p.suffix.lower()
+    if p.exists() and suffix not in _MOTION_SUFFIXES:
+        raise MotionFileError(
+            f"{p}: unknown motion file type {suffix!r}: use {', '.join(_MOTION_SUFFIXES)}"
+        )
+    is_csv = suffix == ".csv"
+    table = parse_csv_text(p) if is_csv else parse_sto_text(p)
+
+    if is_csv:
+        time_label = next((c for c in ("time", "time_s") if c in table.labels), None)
+        if time_label is None:
+            raise MotionFileError(
+                f"{p}: no time column 'time' or 'time_s' (line {table.label_line} has the"
+                f" columns: {', '.join(table.labels)})"
+            )
+    else:
+        time_label = "time"
+    labels, zeroed = _resolve_columns(table, columns, is_csv)
+    in_degrees, units_source = _resolve_degrees(table, labels, degrees, is_csv)
+
+    t = table.numeric_column(time_label, finite=True)
+    values = [
+        table.numeric_column(lab, finite=True) if lab is not None else np.zeros(table.n_rows)
+        for lab in labels
+    ]
+    _check_time(table, t)
+    _check_range(table, labels, values, in_degrees)
+
+    scale = math.pi / 180.0 if in_degrees else 1.0
+    plane, elevation, rotation = (v * scale for v in values)
+    if convention == "mobl":
+        q_raw = np.column_stack(
+            [plane - math.radians(plane_offset_deg), -elevation, rotation - plane]
+        )
+    else:
+        q_raw = np.column_stack([plane, elevation, rotation])
+
+    if t.size < 2:
+        raise MotionFileError(
+            f"{p}: 1 frame; the smoother ({options.method}) needs at least"
+            f" {options.frames_needed(math.inf)} frames (more for a window longer than that)"
+        )
+    t_u, q_u, dt, resampling = _uniform_grid(t, q_raw, options)
+    need = options.frames_needed(dt)
+    if t_u.size < need:
+        raise MotionFileError(
+            f"{p}: {t_u.size} frames at dt = {dt:.6g} s; the smoother ({options.method}"
+            + (
+                f", window {options.window_s:g} s, polyorder {options.polyorder}"
+                if options.method == "savgol"
+                else ""
+            )
+            + f") needs at least {need} frames: give a longer recording or a shorter window"
+        )
+    q, qd, qdd = smooth_and_differentiate(q_u, dt, options)
+
+    metadata: dict[str, Any] = {
+        "kind": "recorded",
+        "source_file": str(p),
+        "format": suffix.lstrip("."),
+        "file_name_field": table.header.get("name", ""),
+        "columns": dict(zip(_ROLES, labels, strict=True)),
+        "zero_columns": zeroed,
+        "time_column": time_label,
+        "convention": convention,
+        "mapping": MOBL_MAPPING if convention == "mobl" else YXY_MAPPING,
+        "plane_offset_deg": plane_offset_deg if convention == "mobl" else 0.0,
+        "angles_in_file": "degrees" if in_degrees else "radians",
+        "units_source": units_source,
+        "file_frames": int(table.n_rows),
+        "resampled": resampling is not None,
+        "resampling": resampling,
+        "smoothing": options.describe(dt),
+        "source_header": {k: v for k, v in table.header.items() if k != "comments"},
+    }
+    try:
+        return Motion(name=p.name, time_s=t_u, q=q, qd=qd, qdd=qdd, metadata=metadata)
+    except MotionError as exc:
+        raise MotionFileError(f"{p}: {exc}") from exc
+
+
+# --------------------------------------------------------------------------------------------
+# Writing
+# --------------------------------------------------------------------------------------------
+
+
+def motion_to_mobl_deg(motion: Motion, plane_offset_deg: float = 0.0) -> dict[str, np.ndarray]:
+    """The MoBL-ARMS columns of a motion (the inverse of the reading mapping).
+
+    Returns:
+        ``time`` [s] and ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], each shape (n,).
+    """
+    phi, theta, psi = motion.q.T
+    elv_angle = phi + math.radians(plane_offset_deg)
+    return {
+        "time": np.array(motion.time_s),
+        "elv_angle": np.degrees(elv_angle),
+        "shoulder_elv": np.degrees(-theta) + 0.0,  # + 0.0: no "-0.0" in the file
+        "shoulder_rot": np.degrees(psi + elv_angle),
+    }
+
+
+def write_motion_file(
+    path: str | os.PathLike[str],
+    motion: Motion,
+    *,
+    force: bool = False,
+    plane_offset_deg: float = 0.0,
+) -> Path:
+    """Write a motion as an OpenSim ``.mot`` for MoBL-ARMS (``inDegrees=yes``), atomically.
+
+    Columns: ``time`` [s], ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], by the inverse
+    of the reading mapping (elv_angle = phi + offset, shoulder_elv = -theta, shoulder_rot = psi +
+    elv_angle); :func:`read_motion_file` with the same offset gives q back. The motion's metadata
+    goes into the header as ``key=value`` lines (not the derivatives: OpenSim recomputes them).
+
+    Args:
+        path: the file to write (parents are created).
+        motion: the movement.
+        force: overwrite an existing file.
+        plane_offset_deg: see :func:`read_motion_file` [deg].
+
+    Returns:
+        The path written.
+
+    Raises:
+        OutputExistsError: ``path`` exists and ``force`` is false.
+    """
+    meta: dict[str, Any] = {
+        "written_by": "shoulder_pin.motion_files.write_motion_file",
+        "mapping": MOBL_MAPPING,
+        "plane_offset_deg": plane_offset_deg,
+    }
+    meta.update({f"motion_{k}": v for k, v in motion.metadata.items()})
+    return write_sto(
+        path,
+        motion_to_mobl_deg(motion, plane_offset_deg),
+        name=motion.name,
+        in_degrees=True,
+        metadata=meta,
+        force=force,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# The shipped example
+# --------------------------------------------------------------------------------------------
+
+
+def example_recording_path() -> Path:
+    """Path of the packaged example file ``data/example_recorded_abduction.mot``."""
+    return Path(__file__).resolve().parent / "data" / EXAMPLE_RECORDING_NAME
+
+
+def _lcg_uniform(n: int, seed: int) -> np.ndarray:
+    """``n`` numbers in [-1, 1) from a 32-bit linear congruential generator (Numerical Recipes).
+
+    Pure integer arithmetic, so the same on every platform and NumPy version.
+    """
+    out = np.empty(n)
+    state = seed
+    for i in range(n):
+        state = (1664525 * state + 1013904223) % 2**32
+        out[i] = state / 2**31 - 1.0
+    return out
+
+
+def make_example_recording() -> Motion:
+    """A synthetic "recorded" scapular-plane abduction: a smooth curve plus deterministic noise.
+
+    0.25 s at rest at 10 deg elevation, a 2 s minimum-jerk elevation to 130 deg with a conjunct
+    external rotation of 20 deg (psi from 0 to -20 deg), 0.25 s at rest; phi = 0; 100 Hz (251
+    frames). Noise: uniform, +-0.1 deg, on each angle, from a fixed integer generator. q holds the
+    noisy angles; qd and qdd are the analytic derivatives of the smooth curve (the truth a smoother
+    should recover). This is not a measurement.
+    """
+    rate_hz, rest_s, move_s = 100.0, 0.25, 2.0
+    n = round((2 * rest_s + move_s) * rate_hz) + 1
+    t = np.arange(n) / rate_hz
+    s = np.clip((t - rest_s) / move_s, 0.0, 1.0)
+    moving = (t > rest_s) & (t < rest_s + move_s)
+    shape = np.stack(
+        [
+            10 * s**3 - 15 * s**4 + 6 * s**5,
+            np.where(moving, (30 * s**2 - 60 * s**3 + 30 * s**4) / move_s, 0.0),
+            np.where(moving, (60 * s - 180 * s**2 + 120 * s**3) / move_s**2, 0.0),
+        ]
+    )
+    start, amplitude, rotation = math.radians(10.0), math.radians(120.0), math.radians(-20.0)
+    q = np.zeros((3, n, 3))
+    q[:, :, 1] = -amplitude * shape
+    q[0, :, 1] -= start
+    q[:, :, 2] = rotation * shape
+    noise_rad = math.radians(0.1) * _lcg_uniform(3 * n, seed=20050).reshape(n, 3)
+    return Motion(
+        name="example-recorded-abduction",
+        time_s=t,
+        q=q[0] + noise_rad,
+        qd=q[1],
+        qdd=q[2],
+        metadata={
+            "kind": "synthetic recording",
+            "note": "generated by shoulder_pin.motion_files.make_example_recording() from a smooth"
+            " curve plus deterministic noise; not a measurement",
+            "formula": "theta = -(10 deg + 120 deg mj(s)), psi = -20 deg mj(s), phi = 0,"
+            " mj(s) = 10 s^3 - 15 s^4 + 6 s^5, s = (t - 0.25 s) / 2 s clipped to [0, 1]",
+            "noise": "uniform +-0.1 deg per angle, 32-bit LCG (1664525, 1013904223), seed 20050",
+            "qd_qdd": "analytic derivatives of the smooth curve (without the noise)",
+            "rate_hz": rate_hz,
+        },
+    )
+
+
+def write_example_recording(
+    path: str | os.PathLike[str] | None = None, *, force: bool = False
+) -> Path:
+    """Write :func:`make_example_recording` as a ``.mot`` (default: the packaged file).
+
+    Regenerate the shipped file with ``python -c "import shoulder_pin.motion_files as m;
+    m.write_example_recording(force=True)"``.
+    """
+    return write_motion_file(
+        example_recording_path() if path is None else path, make_example_recording(), force=force
+    )
