@@ -1,0 +1,18 @@
+"""Shared fixtures: the packaged parameters and the arm model, built once per session."""
+
+from __future__ import annotations
+
+import pytest
+
+from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.parameters import ModelParameters, load_parameters
+
+
+@pytest.fixture(scope="session")
+def params() -> ModelParameters:
+    return load_parameters()
+
+
+@pytest.fixture(scope="session")
+def arm(params: ModelParameters) -> ArmModel:
+    return ArmModel(params)

@@ -1,0 +1,113 @@
+"""Tests of the parameter file, its frame mapping and its overrides."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shoulder_pin.errors import ParameterError
+from shoulder_pin.parameters import (
+    MUSCLE_NAMES,
+    TABLE_TO_MODEL,
+    ModelParameters,
+    load_parameters,
+    parse_override,
+)
+
+
+def test_table_to_model_is_a_proper_rotation():
+    """The Table 1 -> model mapping x = Y, y = Z, z = X is a rotation (det +1), not a mirror."""
+    assert np.allclose(TABLE_TO_MODEL @ TABLE_TO_MODEL.T, np.eye(3))
+    assert np.linalg.det(TABLE_TO_MODEL) == pytest.approx(1.0)
+
+
+def test_deltoid_insertion_is_down_the_shaft_and_lateral(params: ModelParameters):
+    """The deltoid insertion lands 90 mm down the humeral shaft (-y) and 20 mm lateral (+z)."""
+    for name in ("MD", "AD", "PD"):
+        p = params.insertions_humerus_m[params.muscle_names.index(name)]
+        assert p == pytest.approx([0.0, -0.090, 0.020])
+
+
+def test_anatomy_of_the_mapping(params: ModelParameters):
+    """SC inserts anteriorly, IS posteriorly; MD and SS lie in the scapular plane (x = 0)."""
+    ins = dict(zip(params.muscle_names, params.insertions_humerus_m, strict=True))
+    org = dict(zip(params.muscle_names, params.origins_scapula_m, strict=True))
+    assert ins["SC"][0] > 0.015 and ins["IS"][0] < -0.015
+    for name in ("MD", "SS"):
+        assert ins[name][0] == 0.0 and org[name][0] == 0.0
+    assert org["AD"][0] > 0 and org["PD"][0] < 0  # anterior and posterior deltoid
+
+
+def test_units_are_si(params: ModelParameters):
+    """PCSA in m^2, F_max = 40 N/cm^2 x PCSA, mass = 37.5 N / g, BW = 750 N, k = 1/3."""
+    assert params.pcsa_m2 == pytest.approx([10e-4, 10e-4, 10e-4, 5e-4, 15e-4, 15e-4])
+    assert params.f_max_N == pytest.approx([400, 400, 400, 200, 600, 600])
+    assert params.arm_mass_kg * params.gravity_mps2 == pytest.approx(37.5)
+    assert params.body_weight_N == 750.0
+    assert params.scapular_ratio == pytest.approx(1 / 3)
+    assert params.muscle_names == MUSCLE_NAMES
+
+
+def test_cost_weightings(params: ModelParameters):
+    """E is diag(1/PCSA^2) by default (Eq. 7); 1/PCSA and identity are the alternatives."""
+    pcsa = params.pcsa_m2 * 1e4
+    assert params.cost_diagonal == pytest.approx(pcsa**-2.0)
+    alt = params.with_overrides({"recruitment.cost_weighting": "force_per_pcsa"})
+    assert alt.cost_diagonal == pytest.approx(1.0 / pcsa)
+    ident = params.with_overrides({"recruitment.cost_weighting": "force"})
+    assert ident.cost_diagonal == pytest.approx(np.ones(6))
+
+
+def test_overrides_change_only_their_key(params: ModelParameters):
+    """with_overrides changes the named key, revalidates, and leaves the original untouched."""
+    new = params.with_overrides({"rhythm.scapular_ratio": 0.5, "muscles.MD.pcsa_cm2": 12.0})
+    assert new.scapular_ratio == 0.5
+    assert new.pcsa_m2[0] == pytest.approx(12e-4)
+    assert params.scapular_ratio == pytest.approx(1 / 3)
+    assert params.pcsa_m2[0] == pytest.approx(10e-4)
+    assert new.summary()["rhythm.scapular_ratio"] == 0.5
+
+
+def test_arrays_are_read_only(params: ModelParameters):
+    """The stacked parameter arrays cannot be modified in place."""
+    with pytest.raises(ValueError):
+        params.f_max_N[0] = 1.0
+
+
+def test_parse_override():
+    """KEY=VALUE parses TOML values (numbers, strings) and bare strings."""
+    assert parse_override("rhythm.scapular_ratio=0.5") == ("rhythm.scapular_ratio", 0.5)
+    assert parse_override("reaction.force_side=insertion") == ("reaction.force_side", "insertion")
+    with pytest.raises(ParameterError, match="KEY=VALUE"):
+        parse_override("rhythm.scapular_ratio")
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("rhythm.scapular_ratio", -0.1, "rhythm.scapular_ratio"),
+        ("muscles.SS.pcsa_cm2", 0.0, "muscles.SS.pcsa_cm2"),
+        ("muscles.MD.wrap_radius_mm", -30.0, "muscles.MD.wrap_radius_mm"),
+        ("muscles.SC.insertion_mm", [0.005, 0.021, 0.005], "were metres written"),
+        ("muscles.SS.wrap_radius_mm", 30.0, "inside its wrapping sphere"),
+        ("recruitment.cost_weighting", "energy", "recruitment.cost_weighting"),
+        ("arm.weight_N", float("nan"), "arm.weight_N"),
+        ("rhythm.ratio", 0.5, "unknown parameter key 'rhythm.ratio'"),
+    ],
+)
+def test_bad_overrides_name_the_key(params: ModelParameters, key, value, match):
+    """A bad override raises ParameterError whose message names the key at fault."""
+    with pytest.raises(ParameterError, match=match):
+        params.with_overrides({key: value})
+
+
+def test_bad_file_names_file_and_key(tmp_path):
+    """A parameter file with a missing muscle names the file and the muscle."""
+    from shoulder_pin.parameters import default_parameters_path
+
+    text = default_parameters_path().read_text()
+    cut = text[: text.index("[muscles.IS]")]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(cut)
+    with pytest.raises(ParameterError, match=r"bad\.toml.*missing muscle\(s\) IS"):
+        load_parameters(bad)
