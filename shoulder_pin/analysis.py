@@ -10,6 +10,7 @@ import logging
 import numpy as np
 
 from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.euler import singularity_measure
 from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
 from shoulder_pin.moment_arms import moment_arms
 from shoulder_pin.motions import Motion
@@ -22,7 +23,11 @@ logger = logging.getLogger(__name__)
 
 FORMULATIONS: tuple[str, ...] = ("body", "euler")
 """``body``: B F = M (spherical joint, no gimbal lock; default). ``euler``: W F = Q (the paper's
-literal Eq. 5, rank-revealing at theta = 0). Both give the same forces where P is invertible."""
+literal Eq. 5), switched to the body form on frames within :data:`EULER_SINGULAR_TOL` of gimbal
+lock, where W F = Q loses an equation. Both give the same forces wherever P is invertible."""
+
+EULER_SINGULAR_TOL = 1e-3
+"""|sin(theta)| below which the ``euler`` formulation uses the body form (cond(P) > 1e3)."""
 
 
 def analyze(
@@ -58,8 +63,12 @@ def analyze(
     arms = moment_arms(paths)
     if formulation == "body":
         A, b = arms.B, M
+        form = np.full(motion.n_frames, "body")
     else:
-        A, b = arms.W, Q
+        lock = singularity_measure(q) < EULER_SINGULAR_TOL
+        A = np.where(lock[:, None, None], arms.B, arms.W)
+        b = np.where(lock[:, None], M, Q)
+        form = np.where(lock, "body", "euler")
     rec = recruit(A, b, params.cost_diagonal, params.f_min_vector_N, params.f_max_N, options)
     acc = arm.com_acceleration(q, qd, qdd)
     R = joint_reaction(
@@ -83,4 +92,5 @@ def analyze(
         R=R,
         glenoid_angle_deg=angle,
         com_acceleration=acc,
+        constraint_form=form,
     )

@@ -41,9 +41,9 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 
 def cmd_moment_arms(args: argparse.Namespace) -> int:
     """Write moment_arms.csv and moment_arms.png for a scapular-plane abduction sweep."""
+    from shoulder_pin.fileio import write_table_csv
     from shoulder_pin.moment_arms import ROWS, moment_arms
     from shoulder_pin.muscle_paths import muscle_paths
-    from shoulder_pin.fileio import write_table_csv
 
     params = _parameters(args)
     if not 0 < args.step <= 90:

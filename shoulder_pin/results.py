@@ -49,6 +49,8 @@ class Results:
         R: joint reaction (scapula on humerus, fixed frame), shape (n, 3) [N].
         glenoid_angle_deg: angle of R to the outward glenoid normal, shape (n,) [deg].
         com_acceleration: of arm + load, shape (n, 3) [m/s^2].
+        constraint_form: per frame, the constraint solved: ``"body"`` (B F = M) or ``"euler"``
+            (W F = Q), shape (n,).
     """
 
     motion: Motion
@@ -64,6 +66,7 @@ class Results:
     R: np.ndarray
     glenoid_angle_deg: np.ndarray
     com_acceleration: np.ndarray
+    constraint_form: np.ndarray
 
     @property
     def n_frames(self) -> int:
@@ -120,6 +123,7 @@ class Results:
             cols[f"M_{axis}_Nm"] = self.M[:, i]
         cols["residual_Nm"] = self.recruitment.residual_norm_Nm
         cols["method"] = self.recruitment.method.astype(str)
+        cols["constraint_form"] = self.constraint_form.astype(str)
         for m, name in enumerate(names):
             cols[f"L_{name}_mm"] = 1e3 * self.lengths_m[:, m]
         for m, name in enumerate(names):

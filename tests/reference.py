@@ -43,14 +43,14 @@ def brute_force_qp(
         res = np.max(np.abs(np.einsum("nim,nm->ni", A, F) - b), axis=1)
         ok = (res <= tol) & np.all((F >= lo - tol) & (F <= hi + tol), axis=1)
         cost = np.sum(e * F * F, axis=1)
-        better = ok & (cost < best - 1e-12 * np.abs(best).clip(1))
+        better = ok & (cost < best)
         best[better] = cost[better]
         F_best[better] = F[better]
     return F_best, np.isfinite(best)
 
 
 def sweep(elevation_deg: np.ndarray) -> np.ndarray:
-    """q for scapular-plane abduction (phi = psi = 0, theta = -elevation), shape (n, 3) [rad]."""
+    """Q for scapular-plane abduction (phi = psi = 0, theta = -elevation), shape (n, 3) [rad]."""
     q = np.zeros((len(elevation_deg), 3))
     q[:, 1] = -np.radians(elevation_deg)
     return q
