@@ -50,7 +50,7 @@ def test_spherical_moments_mapped_by_p_equal_q(params, arm):
 
 
 def test_body_moments_are_euler_equations(params, arm):
-    """M = I dw/dt + w x I w + (c x m g in the body frame), the Newton-Euler moment about the joint."""
+    """M = I dw/dt + w x I w - c x m g (body frame): the Newton-Euler moment about the joint."""
     from shoulder_pin.lagrangian import joint_inertia
 
     q, qd, qdd = _random_states(50)

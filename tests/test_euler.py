@@ -45,7 +45,7 @@ def test_body_jacobian_matches_rotation_derivative():
 
 def test_projection_is_eq6_and_its_determinant():
     """P equals Eq. 6 as printed, P = J^T, and det P = -sin(theta)."""
-    phi, th, ps = Q_RANDOM.T
+    _, th, ps = Q_RANDOM.T
     P6 = np.stack(
         [
             np.stack([np.sin(th) * np.sin(ps), np.cos(th), -np.sin(th) * np.cos(ps)], -1),

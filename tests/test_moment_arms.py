@@ -1,4 +1,4 @@
-"""Tests of the muscle paths and moment arms: W = -dL/dq, continuity, and section 3.1 of the paper."""
+"""Tests of the muscle paths and moment arms: W = -dL/dq, continuity, section 3.1 of the paper."""
 
 from __future__ import annotations
 

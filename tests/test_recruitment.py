@@ -1,4 +1,4 @@
-"""Tests of the recruitment: two-step method = direct QP, Eq. 14, KKT, gimbal lock, infeasibility."""
+"""Tests of the recruitment: two-step = direct QP, Eq. 14, KKT, gimbal lock, infeasibility."""
 
 from __future__ import annotations
 
