@@ -92,7 +92,8 @@ def test_hanging_arm_reaction_is_its_weight(params):
 def test_glenoid_normal_and_angle(params):
     """The glenoid normal is lateral, tilted 5 deg down and back, and turns with the scapula.
 
-    A reaction along it has angle 0."""
+    A reaction along it has angle 0.
+    """
     n0 = glenoid_normal(params, np.zeros((1, 3)))[0]
     assert n0[2] > 0.99 and n0[1] < 0 and n0[0] < 0
     assert np.degrees(np.arcsin(-n0[1])) == pytest.approx(5.0, abs=0.1)
