@@ -1,7 +1,8 @@
 """The ``shoulder-pin`` command line (the only module that prints).
 
-Subcommands: ``moment-arms``, ``simulate``, ``reproduce``. Errors of shoulder_pin become a
-one-line message on stderr and exit code 2 (``--debug`` shows the traceback).
+Subcommands: ``reproduce`` (the paper's section 3), ``simulate`` (one movement, built-in or
+recorded), ``moment-arms`` (Fig. 3). Errors of shoulder_pin become a one-line message on stderr and
+exit code 2 (``--debug`` shows the traceback); ``--strict`` makes infeasible frames exit with 3.
 """
 
 from __future__ import annotations
@@ -37,6 +38,153 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         help="override a parameter by its file key, e.g. rhythm.scapular_ratio=0.5 (repeatable)",
     )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
+
+
+def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = None):
+    """A built-in movement by name, or a recorded motion file (.mot, .sto, .csv) by path."""
+    from shoulder_pin.errors import MotionError
+    from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion
+
+    if text in BUILTIN_MOTIONS:
+        return builtin_motion(text, n_frames)
+    path = Path(text)
+    if path.suffix.lower() in (".mot", ".sto", ".csv") or path.exists():
+        from shoulder_pin.motion_files import SmoothingOptions, read_motion_file
+
+        columns = degrees = None
+        smoothing = None
+        plane_offset = 0.0
+        if args is not None:
+            if getattr(args, "columns", None):
+                columns = tuple(c.strip() for c in args.columns.split(","))
+                if len(columns) != 3:
+                    raise MotionError(
+                        f"--columns {args.columns!r}: give three names PLANE,ELEVATION,ROTATION"
+                        " ('-' for a missing one)"
+                    )
+            degrees = True if getattr(args, "degrees", False) else None
+            degrees = False if getattr(args, "radians", False) else degrees
+            smoothing = SmoothingOptions(
+                method=args.smoothing, window_s=args.window_s, polyorder=args.polyorder
+            )
+            plane_offset = args.plane_offset_deg
+        return read_motion_file(
+            path,
+            columns=columns,
+            degrees=degrees,
+            smoothing=smoothing,
+            plane_offset_deg=plane_offset,
+        )
+    raise MotionError(
+        f"unknown movement {text!r}: choose one of {', '.join(BUILTIN_MOTIONS)} or give a motion"
+        " file (.mot, .sto, .csv)"
+    )
+
+
+def _with_load(params: ModelParameters, args: argparse.Namespace) -> ModelParameters:
+    over = {}
+    if getattr(args, "load_kg", None) is not None:
+        over["load.mass_kg"] = args.load_kg
+    if getattr(args, "load_distance", None) is not None:
+        over["load.distance_m"] = args.load_distance
+    return params.with_overrides(over) if over else params
+
+
+def _report_infeasible(summary: dict, label: str, strict: bool) -> int:
+    n_bad = summary["n_infeasible"] + summary["n_failed"]
+    if not n_bad:
+        return 0
+    lo, hi = summary.get("infeasible_elevation_range_deg", [float("nan")] * 2)
+    print(
+        f"shoulder-pin: warning: {label}: {summary['n_infeasible']} infeasible frame(s)"
+        f" (elevation {lo:.0f}-{hi:.0f} deg): no forces within 0..F_max produce the required"
+        f" moment; best-effort forces written with status 'infeasible' (max residual"
+        f" {summary['max_residual_Nm']:.3g} N m)",
+        file=sys.stderr,
+    )
+    return EXIT_STRICT_INFEASIBLE if strict else 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Analyze one movement and write DIR/<motion>.csv (and .sto with --sto)."""
+    from shoulder_pin.analysis import analyze
+    from shoulder_pin.fileio import write_sto, write_table_csv
+
+    params = _with_load(_parameters(args), args)
+    motion = resolve_motion(args.motion, args.frames, args)
+    print(f"simulating {motion.name}: {motion.n_frames} frames")
+    res = analyze(motion, params, formulation=args.formulation)
+    stem = Path(motion.name).stem if motion.name else "motion"
+    out = Path(args.out)
+    path = write_table_csv(
+        out / f"{stem}.csv", res.columns(), metadata=res.metadata(), force=args.force
+    )
+    print(f"wrote {path}")
+    if args.sto:
+        cols = res.columns()
+        cols = {"time": cols.pop("time_s"), **cols}
+        sto = write_sto(
+            out / f"{stem}.sto",
+            cols,
+            name=stem,
+            in_degrees=False,
+            metadata=res.metadata(),
+            force=args.force,
+        )
+        print(f"wrote {sto}")
+    s = res.summary()
+    print(
+        f"max joint reaction {s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg;"
+        f" {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
+    )
+    return _report_infeasible(s, motion.name, args.strict)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    """Run section 3 of the paper: tables, summary.json, report.md and figures in DIR."""
+    from shoulder_pin.reproduction import reproduce
+
+    params = _parameters(args)
+    try:
+        import matplotlib  # noqa: F401
+
+        figures = True
+    except ImportError:
+        figures = False
+        print("matplotlib is not installed: no figures (pip install 'shoulder-pin[plots]')")
+    step = [0]
+
+    def progress(msg: str) -> None:
+        step[0] += 1
+        print(f"[{step[0]:2d}] {msg}", flush=True)
+
+    summary = reproduce(
+        args.out,
+        params,
+        n_frames=args.frames,
+        sensitivity_frames=args.sensitivity_frames,
+        figures=figures,
+        force=args.force,
+        progress=progress,
+    )
+    out = Path(args.out)
+    print(f"wrote {out / 'summary.json'}, {out / 'report.md'} and the figures")
+    print("movement                  max R [% BW]  (paper)  infeasible frames")
+    for name in ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction"):
+        s = summary[name]
+        print(
+            f"{name:25s} {s['max_R_bw_pct']:8.1f}  ({summary['paper'][name]['max_R_bw_pct']:5.0f})"
+            f"  {s['n_infeasible']:4d} of {s['n_frames']}"
+        )
+    st = summary["static_45deg"]
+    print(
+        f"45 deg static: {st['no_load_R_bw_pct']:.1f} % BW without load (paper 52),"
+        f" {st['load_2kg_R_bw_pct']:.1f} % BW with 2 kg at {st['load_distance_m']:g} m (paper 95)"
+    )
+    code = 0
+    for name in ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction"):
+        code = max(code, _report_infeasible(summary[name], name, args.strict))
+    return code
 
 
 def cmd_moment_arms(args: argparse.Namespace) -> int:
@@ -81,6 +229,72 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser(
+        "reproduce",
+        help="run section 3 of the paper: tables, summary.json, report.md, figures",
+    )
+    p.add_argument("--out", default="results", help="output directory (default: results)")
+    p.add_argument("--frames", type=int, default=400, help="frames per movement (default: 400)")
+    p.add_argument(
+        "--sensitivity-frames",
+        type=int,
+        default=150,
+        help="frames per movement in the sensitivity study (default: 150)",
+    )
+    p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
+    _add_common(p)
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser(
+        "simulate",
+        help="muscle forces and joint reaction along one movement (built-in name or file)",
+    )
+    p.add_argument(
+        "motion",
+        help="slow-abduction, slow-abduction-rotation, fast-abduction, invivo-abduction,"
+        " or a .mot/.sto/.csv file",
+    )
+    p.add_argument("--out", default=".", help="output directory (default: .)")
+    p.add_argument("--frames", type=int, default=400, help="frames of a built-in movement")
+    p.add_argument("--load-kg", type=float, default=None, help="mass in the hand [kg]")
+    p.add_argument(
+        "--load-distance", type=float, default=None, help="its distance from the joint [m]"
+    )
+    p.add_argument(
+        "--formulation",
+        choices=("body", "euler"),
+        default="body",
+        help="constraint solved: body-frame B F = M (default) or the paper's W F = Q",
+    )
+    p.add_argument("--sto", action="store_true", help="also write an OpenSim .sto of the results")
+    p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
+    g = p.add_argument_group("motion files")
+    g.add_argument(
+        "--columns",
+        default=None,
+        metavar="PLANE,ELEVATION,ROTATION",
+        help="angle column names (default: elv_angle,shoulder_elv,shoulder_rot; '-' = absent)",
+    )
+    units = g.add_mutually_exclusive_group()
+    units.add_argument("--degrees", action="store_true", help="CSV angles are in degrees")
+    units.add_argument("--radians", action="store_true", help="CSV angles are in radians")
+    g.add_argument(
+        "--smoothing",
+        choices=("savgol", "spline", "none"),
+        default="savgol",
+        help="smoothing and differentiation (default: savgol)",
+    )
+    g.add_argument("--window-s", type=float, default=0.25, help="Savitzky-Golay window [s]")
+    g.add_argument("--polyorder", type=int, default=3, help="Savitzky-Golay polynomial order")
+    g.add_argument(
+        "--plane-offset-deg",
+        type=float,
+        default=0.0,
+        help="subtracted from elv_angle to give phi [deg] (30: coronal-plane angles)",
+    )
+    _add_common(p)
+    p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
         "moment-arms",
