@@ -90,7 +90,7 @@ def load_distance_for(params: ModelParameters, target_bw_pct: float) -> float | 
 
 
 def moment_arm_crossings(params: ModelParameters) -> dict[str, float | None]:
-    """Elevation [deg] where AD and PD become elevating (W_theta < 0) in scapular-plane abduction."""
+    """Elevation [deg] where AD and PD start elevating (W_theta < 0) in scapular-plane abduction."""
     elev = np.arange(0.0, 180.0 + 1e-9, 0.5)
     q = np.zeros((elev.size, 3))
     q[:, 1] = -np.radians(elev)
@@ -332,6 +332,7 @@ def _report(summary: dict[str, Any]) -> str:
     p = summary["parameters"]
     paper = summary["paper"]
     st = summary["static_45deg"]
+    crossings = summary["moment_arm_crossings"]
     lines = [
         "# Reproduction of section 3 of Terrier et al. (2010)",
         "",
@@ -342,7 +343,8 @@ def _report(summary: dict[str, Any]) -> str:
         "",
         "## Headline numbers",
         "",
-        "| quantity | paper [% BW] | ours [% BW] | at elevation [deg] | infeasible frames | why they differ |",
+        "| quantity | paper [% BW] | ours [% BW] | at elevation [deg] | infeasible frames"
+        " | why they differ |",
         "|---|---|---|---|---|---|",
     ]
     reasons = summary["reasons"]
@@ -374,8 +376,8 @@ def _report(summary: dict[str, Any]) -> str:
         "",
         "## Moment arms (section 3.1)",
         "",
-        f"AD becomes elevating from {_fmt(summary['moment_arm_crossings']['AD_elevating_from_deg'])}"
-        f" deg and PD from {_fmt(summary['moment_arm_crossings']['PD_elevating_from_deg'])} deg"
+        f"AD becomes elevating from {_fmt(crossings['AD_elevating_from_deg'])}"
+        f" deg and PD from {_fmt(crossings['PD_elevating_from_deg'])} deg"
         f" with k = {p['rhythm.scapular_ratio']:.3g} (paper: about 30 and 110 deg). The sensitivity"
         " table shows the crossings for k = 1/2.",
         "",
