@@ -1,0 +1,119 @@
+"""Tests of the shoulder-pin command line: outputs, schema, reproduction end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from shoulder_pin.cli import main
+from shoulder_pin.fileio import read_table_csv
+from shoulder_pin.moment_arms import ROWS
+from shoulder_pin.parameters import MUSCLE_NAMES
+
+SCHEMA = (
+    [
+        "time_s",
+        "phi_rad",
+        "theta_rad",
+        "psi_rad",
+        "elevation_deg",
+        "Q_phi_Nm",
+        "Q_theta_Nm",
+        "Q_psi_Nm",
+    ]
+    + [f"W_{r}_{m}_mm" for r in ROWS for m in MUSCLE_NAMES]
+    + [f"F_{m}_N" for m in MUSCLE_NAMES]
+    + [f"F_{m}_pct_max" for m in MUSCLE_NAMES]
+    + ["R_x_N", "R_y_N", "R_z_N", "R_bw_pct", "status"]
+)
+
+
+def test_moment_arms_command(tmp_path, capsys):
+    """moment-arms writes the sweep CSV (elevation + 18 W columns, paper's sign) and the figure."""
+    assert main(["moment-arms", "--out", str(tmp_path), "--step", "5"]) == 0
+    cols, _ = read_table_csv(tmp_path / "moment_arms.csv")
+    assert list(cols) == ["elevation_deg"] + [f"W_{r}_{m}_mm" for r in ROWS for m in MUSCLE_NAMES]
+    assert cols["elevation_deg"][0] == 0 and cols["elevation_deg"][-1] == 180
+    assert np.all(cols["W_theta_MD_mm"] < 0)  # MD elevates: negative theta row
+    assert (tmp_path / "moment_arms.png").stat().st_size > 10_000
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_simulate_writes_the_schema(tmp_path, capsys):
+    """Simulate writes DIR/<motion>.csv with the documented columns, in this order, first."""
+    code = main(["simulate", "fast-abduction", "--out", str(tmp_path), "--frames", "30", "--sto"])
+    assert code == 0
+    cols, meta = read_table_csv(tmp_path / "fast-abduction.csv")
+    assert list(cols)[: len(SCHEMA)] == SCHEMA
+    assert len(cols["time_s"]) == 30
+    assert set(cols["status"]) == {"solved"}
+    assert meta["motion"] == "fast-abduction"
+    assert (tmp_path / "fast-abduction.sto").exists()
+    assert "max joint reaction" in capsys.readouterr().out
+
+
+def test_simulate_heavy_load_warns_and_strict_fails(tmp_path, capsys):
+    """A 20 kg load: the run completes, says so on stderr; --strict makes it exit 3."""
+    args = [
+        "simulate",
+        "slow-abduction",
+        "--out",
+        str(tmp_path),
+        "--frames",
+        "20",
+        "--load-kg",
+        "20",
+    ]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "infeasible frame(s)" in err
+    cols, _ = read_table_csv(tmp_path / "slow-abduction.csv")
+    assert "infeasible" in set(cols["status"])
+    assert main([*args, "--force", "--strict"]) == 3
+
+
+def test_existing_output_needs_force(tmp_path, capsys):
+    """A second run refuses to overwrite without --force (exit 2, one-line message)."""
+    args = ["simulate", "slow-abduction", "--out", str(tmp_path), "--frames", "10"]
+    assert main(args) == 0
+    capsys.readouterr()
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--force" in err and "\n" not in err
+    assert main([*args, "--force"]) == 0
+
+
+def test_reproduce_end_to_end(tmp_path, capsys):
+    """Reproduce (few frames) writes summary.json with the documented keys, report.md, figures."""
+    code = main(
+        ["reproduce", "--out", str(tmp_path), "--frames", "40", "--sensitivity-frames", "20"]
+    )
+    assert code == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for name in ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction"):
+        for key in ("max_R_bw_pct", "elevation_at_max_deg", "n_frames", "n_infeasible"):
+            assert key in summary[name]
+        assert summary[name]["n_frames"] == 40
+        assert (tmp_path / f"{name}.csv").exists()
+    assert {"no_load_R_bw_pct", "load_2kg_R_bw_pct"} <= set(summary["static_45deg"])
+    assert summary["paper"]["slow-abduction"]["max_R_bw_pct"] == 87.0
+    assert summary["parameters"]["rhythm.scapular_ratio"] == pytest.approx(1 / 3)
+    assert summary["parameters"]["recruitment.cost_weighting"] == "stress"
+    report = (tmp_path / "report.md").read_text()
+    assert "## Sensitivity" in report and "## Qualitative statements" in report
+    for png in ("moment_arms.png", "forces.png", "kinematics.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    out = capsys.readouterr().out
+    assert "[ 1]" in out  # progress lines
+
+
+def test_bad_parameter_override_is_one_line(tmp_path, capsys):
+    """A bad --set value exits 2 with one line naming the key, no traceback."""
+    code = main(
+        ["simulate", "slow-abduction", "--out", str(tmp_path), "--set", "muscles.SS.pcsa_cm2=-5"]
+    )
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "muscles.SS.pcsa_cm2" in err and "Traceback" not in err
