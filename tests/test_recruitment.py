@@ -168,3 +168,23 @@ def test_feasible_problems_are_never_reported_infeasible(params):
     """Static poses 5..150 deg without load are all solved (status 'solved')."""
     for elev in np.arange(5.0, 151.0, 5.0):
         assert analyze(static_pose(elev), params).status[0] == SOLVED
+
+
+def test_degenerate_frames_are_exact(params):
+    """Degenerate frames (SC and IS inactive, about 136-140 deg) are solved exactly.
+
+    The deltoid heads share one insertion, so the active muscles' moments span only a plane and
+    the multipliers are not unique; those frames still equal the direct QP to 1e-6 N.
+    """
+    res = analyze(builtin_motion("slow-abduction", 400), params)
+    n = params.muscle_names
+    e = res.motion.elevation_deg()
+    deg = (res.F[:, n.index("SC")] < 1e-9) & (res.F[:, n.index("IS")] < 1e-9) & (e > 100)
+    assert deg.sum() >= 3
+    active = res.B[deg][:, :, [n.index(m) for m in ("MD", "AD", "PD")]]
+    assert np.all(np.linalg.matrix_rank(active, tol=1e-9) == 2)
+    assert np.all(res.status[deg] == SOLVED)
+    A, b, e_, lo, hi = _problem(res)
+    F_ref, ok = brute_force_qp(A[deg], b[deg], e_, lo, hi)
+    assert ok.all()
+    assert np.max(np.abs(res.F[deg] - F_ref)) < 1e-6
