@@ -284,3 +284,28 @@ def test_explicit_degrees_override_and_radians_files(tmp_path: Path) -> None:
     deg = read_motion_file(path, degrees=True)
     np.testing.assert_allclose(deg.q, rad.q * math.pi / 180, atol=1e-15)
     assert rad.metadata["units_source"] == "argument"
+
+
+@pytest.mark.parametrize(
+    ("name", "q_tol_Nm", "f_tol_N"),
+    [
+        ("slow-abduction", 1e-4, 1e-2),
+        ("slow-abduction-rotation", 1e-4, 1e-2),
+        ("fast-abduction", 0.5, 12.0),  # 0.73 s movement: the 0.25 s smoothing window shows
+    ],
+)
+def test_round_trip_gives_the_analytic_dynamics(tmp_path, name, q_tol_Nm, f_tol_N):
+    """A movement written as .mot and read back gives the analytic Q and forces.
+
+    Within q_tol_Nm of the analytic Q and f_tol_N of its forces, same status on every frame.
+    """
+    from shoulder_pin.analysis import analyze
+
+    motion = builtin_motion(name, 400)
+    path = tmp_path / f"{name}.mot"
+    write_motion_file(path, motion)
+    recorded = read_motion_file(path)
+    a, b = analyze(motion), analyze(recorded)
+    assert np.max(np.abs(a.Q - b.Q)) < q_tol_Nm
+    assert np.max(np.abs(a.F - b.F)) < f_tol_N
+    assert np.array_equal(a.status, b.status)
