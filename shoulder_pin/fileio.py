@@ -165,15 +165,16 @@ def _as_columns(columns: Mapping[str, Any]) -> dict[str, np.ndarray]:
     return out
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """Convert NumPy values, mappings, sequences and paths to plain JSON-ready Python."""
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, os.PathLike):
         return os.fspath(value)
     return value
@@ -192,7 +193,7 @@ def encode_metadata_value(value: Any) -> str:
             if "\n" not in value and "\r" not in value and value == value.strip():
                 return value
         return json.dumps(value)
-    return json.dumps(_jsonable(value), default=str, sort_keys=True)
+    return json.dumps(jsonable(value), default=str, sort_keys=True)
 
 
 def decode_metadata_value(text: str) -> Any:

@@ -7,7 +7,6 @@ qualitative checks), ``report.md`` (the paper's numbers beside ours, with reason
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import json
 import logging
@@ -21,7 +20,7 @@ import numpy as np
 from shoulder_pin import __version__
 from shoulder_pin.analysis import analyze
 from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.fileio import atomic_write_text, write_table_csv
+from shoulder_pin.fileio import atomic_write_text, jsonable, write_table_csv
 from shoulder_pin.literature import PAPER_RESULTS, moment_arm_bands
 from shoulder_pin.moment_arms import moment_arms
 from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion, static_pose
@@ -568,17 +567,7 @@ def reproduce(
     atomic_write_text(out / "report.md", _report(summary), force=force)
     atomic_write_text(
         out / "summary.json",
-        json.dumps(summary, indent=2, default=_json_default) + "\n",
+        json.dumps(jsonable(summary), indent=2) + "\n",
         force=force,
     )
     return summary
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if dataclasses.is_dataclass(obj):
-        return dataclasses.asdict(obj)
-    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
