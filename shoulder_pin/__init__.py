@@ -1,5 +1,7 @@
 """shoulder_pin: the glenohumeral model of Terrier et al. (2010) on Pinocchio and PIQP."""
 
+from shoulder_pin.analysis import analyze
+from shoulder_pin.arm_model import ArmModel
 from shoulder_pin.errors import (
     InfeasibleRecruitmentError,
     ModelFileError,
@@ -10,25 +12,41 @@ from shoulder_pin.errors import (
     ShoulderPinError,
     WrappingError,
 )
+from shoulder_pin.moment_arms import MomentArms, moment_arms
 from shoulder_pin.motions import Motion, builtin_motion, static_pose
+from shoulder_pin.muscle_paths import MusclePaths, muscle_paths
 from shoulder_pin.parameters import ModelParameters, MuscleParameters, load_parameters
+from shoulder_pin.recruitment import Recruitment, recruit
+from shoulder_pin.results import Results
+from shoulder_pin.sphere_wrapping import SphereWrap, wrap_sphere
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "ArmModel",
     "InfeasibleRecruitmentError",
     "ModelFileError",
     "ModelParameters",
+    "MomentArms",
     "Motion",
     "MotionError",
     "MotionFileError",
     "MuscleParameters",
+    "MusclePaths",
     "OutputExistsError",
     "ParameterError",
+    "Recruitment",
+    "Results",
     "ShoulderPinError",
+    "SphereWrap",
     "WrappingError",
     "__version__",
+    "analyze",
     "builtin_motion",
     "load_parameters",
+    "moment_arms",
+    "muscle_paths",
+    "recruit",
     "static_pose",
+    "wrap_sphere",
 ]
