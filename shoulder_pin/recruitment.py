@@ -18,9 +18,17 @@ direct problem, started from the active set PIQP found, returns F(lambda) =
 clip(E^-1 A^T lambda / 2, F_min, F_max), which satisfies stationarity, complementarity and the
 bounds by construction; the frame is ``solved`` only when its moment residual |A F - b| is below
 the tolerance (all KKT conditions then hold). A frame with no bounded solution is ``infeasible``:
-its F is the best effort (least moment violation within the bounds, found by bounded least squares,
-and among those the least cost), with the residual reported. Nothing is called solved that was not
-verified.
+its F is the best effort (least moment violation within the bounds, and among those the least
+cost), with the residual reported. Nothing is called solved that was not verified.
+
+Cost (vectorized over frames, except PIQP): the pseudo-inverse, the polish and the feasibility
+check run on all frames at once; PIQP is called only on frames whose F0 violates a bound, in one
+lean loop that reuses one solver object. The least-violation problem is solved exactly by
+enumerating the candidate active sets of the bounded least squares (at most two free forces; six
+muscles) and keeping the best candidate only if it passes the KKT check; a frame no candidate
+verifies falls back to SciPy's BVLS. ``solver="active-set"`` (:data:`SOLVERS`) first tries the
+dual Newton method on its own, from the pseudo-inverse multipliers, and calls PIQP only on frames
+it does not verify: same optimum, same verification, fewer PIQP calls.
 """
 
 from __future__ import annotations
@@ -40,8 +48,13 @@ FAILED = "failed"
 STATUSES: tuple[str, ...] = (SOLVED, INFEASIBLE, FAILED)
 """Per-frame status: verified optimum; no bounded solution (best effort); not verified."""
 
-METHODS: tuple[str, ...] = ("pseudo-inverse", "qp", "best-effort", "none")
-"""How a frame's F was obtained: F0 within bounds; null-space QP (PIQP + polish); infeasible."""
+METHODS: tuple[str, ...] = ("pseudo-inverse", "qp", "best-effort", "none", "active-set")
+"""How a frame's F was obtained: F0 within bounds; null-space QP (PIQP + polish); infeasible;
+not verified; dual Newton alone (``solver="active-set"``), verified like the polish."""
+
+SOLVERS: tuple[str, ...] = ("piqp", "active-set")
+"""``piqp`` (default): PIQP on every frame whose F0 violates a bound, then the exact polish.
+``active-set``: the vectorized dual Newton method first; PIQP only where it does not verify."""
 
 _PIQP_STATUS_NAMES = {
     getattr(piqp, name): name
@@ -61,6 +74,7 @@ class RecruitmentOptions:
         rank_rtol: singular values of A E^-1/2 below rank_rtol * the largest count as zero [-].
         newton_max_iter: iterations of the dual polish.
         piqp_max_iter: PIQP's iteration limit.
+        solver: one of :data:`SOLVERS`.
     """
 
     residual_tol_Nm: float = 1e-9
@@ -69,6 +83,11 @@ class RecruitmentOptions:
     rank_rtol: float = 1e-10
     newton_max_iter: int = 60
     piqp_max_iter: int = 250
+    solver: str = "piqp"
+
+    def __post_init__(self) -> None:
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver {self.solver!r}: must be one of {', '.join(SOLVERS)}")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -173,6 +192,43 @@ class NullSpaceQP:
         status = self.solver.solve()
         return np.array(self.solver.result.x), _PIQP_STATUS_NAMES.get(status, str(status))
 
+    def solve_many(
+        self, G_t: np.ndarray, lo: np.ndarray, hi: np.ndarray
+    ) -> tuple[np.ndarray, list[str]]:
+        """Solve one problem per row, in a lean loop (no per-frame copies or conversions).
+
+        Args:
+            G_t: the transposed constraint matrices, shape (k, n_var, n_con), C-contiguous (so
+                that ``G_t[j].T`` is the Fortran-ordered G that PIQP takes without a copy).
+            lo, hi: bounds of G mu, shape (k, n_con).
+
+        Returns:
+            mu, shape (k, n_var), and PIQP's status name per row.
+        """
+        G_t = np.ascontiguousarray(G_t, dtype=float)
+        lo = np.ascontiguousarray(lo, dtype=float)
+        hi = np.ascontiguousarray(hi, dtype=float)
+        k = G_t.shape[0]
+        mu = np.empty((k, self.n_var))
+        names: list[str] = []
+        if k == 0:
+            return mu, names
+        solver = self.solver
+        if not self._ready:
+            solver.setup(self._P, self._c, None, None, G_t[0].T, lo[0], hi[0], None, None)
+            self._ready = True
+            start = 0
+        else:
+            start = None
+        update, solve, status_names = solver.update, solver.solve, _PIQP_STATUS_NAMES
+        for j in range(k):
+            if j != start:
+                update(None, None, None, None, G_t[j].T, lo[j], hi[j], None, None)
+            status = solve()
+            mu[j] = solver.result.x
+            names.append(status_names.get(status, str(status)))
+        return mu, names
+
 
 def _dual_value(A, b, e, lam, F):
     u = np.einsum("nim,ni->nm", A, lam)
@@ -251,14 +307,225 @@ def dual_newton(
 
 
 def _multipliers_from_primal(A, e, lo, hi, F, bound_tol):
-    """Least-squares lambda from stationarity on the free variables: 2 e F_f = A_f^T lambda."""
+    """Least-squares lambda from stationarity on the free variables: 2 e F_f = A_f^T lambda.
+
+    Vectorized: the minimum-norm solution pinv(A_f^T) (2 e F_f) of every frame at once (the
+    columns of bound variables zeroed, which changes no nonzero singular value).
+    """
     free = (F > lo + bound_tol) & (F < hi - bound_tol)
-    lam = np.zeros((A.shape[0], A.shape[1]))
-    for k in range(A.shape[0]):
-        cols = free[k]
-        if cols.any():
-            lam[k] = np.linalg.lstsq(A[k][:, cols].T, 2.0 * e[cols] * F[k, cols], rcond=None)[0]
-    return lam
+    X = np.swapaxes(A * free[:, None, :], 1, 2)  # (n, m, 3): A_f^T with zero rows
+    y = np.where(free, 2.0 * e * F, 0.0)
+    rcond = np.finfo(float).eps * max(A.shape[1], A.shape[2])
+    return np.einsum("nij,nj->ni", np.linalg.pinv(X, rcond=rcond), y)
+
+
+def _active_set_patterns(m: int, max_free: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Candidate active sets of the bounded least squares, grouped by their number of free forces.
+
+    Returns:
+        Per group s = 0..max_free: free indices, shape (P, s), and at-upper-bound flags of the
+        other forces, shape (P, m) (False: at the lower bound, or free).
+    """
+    import itertools
+
+    groups = []
+    for s_free in range(max_free + 1):
+        free_sets, upper = [], []
+        for free in itertools.combinations(range(m), s_free):
+            fixed = [k for k in range(m) if k not in free]
+            for bits in itertools.product((False, True), repeat=len(fixed)):
+                flags = np.zeros(m, dtype=bool)
+                flags[fixed] = bits
+                free_sets.append(free)
+                upper.append(flags)
+        groups.append(
+            (np.array(free_sets, dtype=int).reshape(len(free_sets), s_free), np.array(upper))
+        )
+    return groups
+
+
+def _facet_candidates(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The best bounded candidate on the facets of the reachable moments (fast path).
+
+    A facet is spanned by two force columns a_i, a_j; its outward normal is s (a_i x a_j), and
+    every other force sits at the bound that the sign of a_k . s picks (the KKT condition for a
+    residual along s). Only 2 * C(m, 2) candidates, each a 2 x 2 solve. Returns F, shape (n, m)
+    (NaN where no candidate is bounded).
+    """
+    n, _, m = A.shape
+    pairs = np.array([(i, j) for i in range(m) for j in range(i + 1, m)])
+    ai, aj = A[:, :, pairs[:, 0]], A[:, :, pairs[:, 1]]  # (n, 3, P)
+    normal = np.cross(ai, aj, axis=1)  # (n, 3, P)
+    best_obj = np.full(n, np.inf)
+    best_F = np.full((n, m), np.nan)
+    span = hi - lo
+    cols = np.arange(len(pairs))
+    for sign in (1.0, -1.0):
+        proj = np.einsum("nim,nip->npm", A, sign * normal)  # a_k . s, (n, P, m)
+        F = np.where(proj > 0.0, hi, lo)
+        F[:, cols, pairs[:, 0]] = 0.0
+        F[:, cols, pairs[:, 1]] = 0.0
+        c = b[:, None, :] - np.einsum("nim,npm->npi", A, F)
+        vi, vj = np.swapaxes(ai, 1, 2), np.swapaxes(aj, 1, 2)  # (n, P, 3)
+        g11 = np.sum(vi * vi, -1)
+        g12 = np.sum(vi * vj, -1)
+        g22 = np.sum(vj * vj, -1)
+        r1, r2 = np.sum(vi * c, -1), np.sum(vj * c, -1)
+        det = g11 * g22 - g12 * g12
+        ok = det > 1e-12 * g11 * g22
+        inv = 1.0 / np.where(ok, det, 1.0)
+        xi = (g22 * r1 - g12 * r2) * inv
+        xj = (g11 * r2 - g12 * r1) * inv
+        li, hi_i, lj, hj = lo[pairs[:, 0]], hi[pairs[:, 0]], lo[pairs[:, 1]], hi[pairs[:, 1]]
+        ti, tj = 1e-9 * span[pairs[:, 0]], 1e-9 * span[pairs[:, 1]]
+        ok &= (xi >= li - ti) & (xi <= hi_i + ti) & (xj >= lj - tj) & (xj <= hj + tj)
+        F[:, cols, pairs[:, 0]] = np.clip(xi, li, hi_i)
+        F[:, cols, pairs[:, 1]] = np.clip(xj, lj, hj)
+        r = np.einsum("nim,npm->npi", A, F) - b[:, None, :]
+        obj = np.where(ok, np.einsum("npi,npi->np", r, r), np.inf)
+        k = np.argmin(obj, axis=1)
+        o = obj[np.arange(n), k]
+        better = o < best_obj
+        best_obj = np.where(better, o, best_obj)
+        best_F[better] = F[better, k[better]]
+    return best_F
+
+
+def _enumerated_candidates(
+    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, chunk: int = 256
+) -> np.ndarray:
+    """The best bounded candidate over every active set with at most two free forces (n, m)."""
+    n, d, m = A.shape
+    groups = _active_set_patterns(m, min(2, d - 1))
+    best_F = np.full((n, m), np.nan)
+    span = hi - lo
+    for c0 in range(0, n, chunk):
+        Ac, bc = A[c0 : c0 + chunk], b[c0 : c0 + chunk]
+        nc = Ac.shape[0]
+        best_obj = np.full(nc, np.inf)
+        out = np.full((nc, m), np.nan)
+        for free, upper in groups:
+            s_free = free.shape[1]
+            is_free = np.zeros(upper.shape, dtype=bool)
+            if s_free:
+                np.put_along_axis(is_free, free, True, axis=1)
+            F_fix = np.where(upper, hi, np.where(is_free, 0.0, lo))  # (P, m)
+            c = bc[:, None, :] - np.swapaxes(Ac @ F_fix.T, 1, 2)  # (n, P, 3)
+            F = np.broadcast_to(F_fix, (nc, *F_fix.shape)).copy()
+            ok = np.ones(c.shape[:2], dtype=bool)
+            if s_free:
+                cols = np.moveaxis(Ac[:, :, free], 1, -1)  # (n, P, s, 3)
+                G = np.einsum("npsi,npti->npst", cols, cols)
+                rhs = np.einsum("npsi,npi->nps", cols, c)
+                if s_free == 1:
+                    g11 = G[..., 0, 0]
+                    ok = g11 > 0.0
+                    x = (rhs[..., 0] / np.where(ok, g11, 1.0))[..., None]
+                else:
+                    g11, g12, g22 = G[..., 0, 0], G[..., 0, 1], G[..., 1, 1]
+                    det = g11 * g22 - g12 * g12
+                    ok = det > 1e-12 * g11 * g22
+                    inv = 1.0 / np.where(ok, det, 1.0)
+                    x = np.stack(
+                        [
+                            (g22 * rhs[..., 0] - g12 * rhs[..., 1]) * inv,
+                            (g11 * rhs[..., 1] - g12 * rhs[..., 0]) * inv,
+                        ],
+                        -1,
+                    )
+                lo_s, hi_s, tb = lo[free], hi[free], 1e-9 * span[free]
+                ok &= np.all((x >= lo_s - tb) & (x <= hi_s + tb), axis=-1)
+                np.put_along_axis(F, np.broadcast_to(free, x.shape), np.clip(x, lo_s, hi_s), axis=2)
+            r = np.einsum("nim,npm->npi", Ac, F) - bc[:, None, :]
+            obj = np.where(ok, np.einsum("npi,npi->np", r, r), np.inf)
+            k = np.argmin(obj, axis=1)
+            o = obj[np.arange(nc), k]
+            better = o < best_obj
+            best_obj = np.where(better, o, best_obj)
+            out[better] = F[better, k[better]]
+        best_F[c0 : c0 + chunk] = out
+    return best_F
+
+
+def _least_squares_kkt(
+    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, F: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """KKT check of min |A F - b|^2 over the box, and whether that minimizer is the only one.
+
+    With g = A^T (b - A F): g <= 0 where F is at its lower bound, >= 0 at its upper bound, 0 where
+    free. The point is the only bounded one with moment A F when every bound force is strictly
+    signed (it cannot move) and the free columns are independent (the free forces cannot move).
+    """
+    finite = np.all(np.isfinite(F), axis=1)
+    F = np.where(finite[:, None], F, lo)
+    r = b - np.einsum("nim,nm->ni", A, F)
+    g = np.einsum("nim,ni->nm", A, r)
+    a_max = np.abs(A).max(axis=(1, 2))
+    scale = a_max * np.linalg.norm(r, axis=1)
+    tb = 1e-9 * (hi - lo)
+    at_lo = F <= lo + tb
+    at_hi = F >= hi - tb
+    kt = 1e-9 * scale[:, None]
+    kkt = np.where(at_lo, g <= kt, np.where(at_hi, g >= -kt, np.abs(g) <= kt))
+    verified = np.all(kkt, axis=1) & finite
+    free = ~(at_lo | at_hi)
+    strict = np.all(free | (np.abs(g) > 1e-6 * scale[:, None]), axis=1)
+    sv = np.linalg.svd(A * free[:, None, :], compute_uv=False)
+    rank_ok = np.sum(sv > 1e-8 * a_max[:, None], axis=1) == free.sum(axis=1)
+    return verified, verified & strict & rank_ok
+
+
+def least_violation(
+    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimize |A F - b|^2 s.t. lo <= F <= hi, exactly, for many frames at once (vectorized BVLS).
+
+    Candidate active sets are solved in closed form (the others at a bound) and the best bounded
+    candidate is kept only where it passes the KKT conditions of this convex problem, which
+    certify the global minimum. First the facets of the reachable moments (where the closest
+    moment lies when b is out of reach, in the generic case), then, for frames not verified,
+    every active set with at most two free forces (faces, edges and vertices). Frames still not
+    verified (e.g. feasible, or degenerate) are reported so that the caller can use a general
+    solver.
+
+    Args:
+        A: (n, 3, m); b: (n, 3); lo, hi: (m,).
+
+    Returns:
+        F (n, m): the minimizer where verified; unique (n,) bool: that minimizer is the only
+        bounded force with its moment (so it is also the least-cost one); verified (n,) bool.
+    """
+    F = _facet_candidates(A, b, lo, hi)
+    verified, unique = _least_squares_kkt(A, b, lo, hi, F)
+    todo = np.flatnonzero(~verified)
+    if todo.size:
+        F[todo] = _enumerated_candidates(A[todo], b[todo], lo, hi)
+        verified[todo], unique[todo] = _least_squares_kkt(A[todo], b[todo], lo, hi, F[todo])
+    F = np.where(np.isfinite(F), F, np.clip(0.0, lo, hi))
+    return F, unique, verified
+
+
+def _bvls(A_k, b_k, lo, hi):
+    return lsq_linear(A_k, b_k, bounds=(lo, hi), method="bvls", tol=1e-14, lsmr_tol=None).x
+
+
+def _piqp_null_space(A, F0, N_full, rank, lo, hi, max_iter, solvers):
+    """PIQP on the null-space QP of every given frame; returns F (clipped) and status names."""
+    n, m = F0.shape
+    F_qp = np.empty((n, m))
+    names = np.empty(n, dtype=object)
+    for r in np.unique(rank):
+        rows = np.flatnonzero(rank == r)
+        r = int(r)
+        N = N_full[rows][:, :, r:]  # (k, m, m - r)
+        G_t = np.swapaxes(N / hi[:, None], 1, 2)  # (k, m - r, m), C order after the copy below
+        qp = solvers.get(m - r)
+        if qp is None:
+            qp = solvers[m - r] = NullSpaceQP(m - r, m, max_iter)
+        mu, st = qp.solve_many(G_t, (lo - F0[rows]) / hi, (hi - F0[rows]) / hi)
+        F_qp[rows] = np.clip(F0[rows] + np.einsum("nij,nj->ni", N, mu), lo, hi)
+        names[rows] = st
+    return F_qp, names
 
 
 def recruit(
@@ -276,7 +543,7 @@ def recruit(
         b: Q or M, shape (n, 3) [N m].
         e: diagonal of the cost weight E, shape (m,).
         f_min, f_max: force bounds, shape (m,) [N].
-        options: tolerances and solver settings.
+        options: tolerances and solver settings (``options.solver``: see :data:`SOLVERS`).
 
     Returns:
         The forces and per-frame status (see :class:`Recruitment`).
@@ -284,7 +551,7 @@ def recruit(
     opt = options or RecruitmentOptions()
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float)
-    n, _, m = A.shape
+    n = A.shape[0]
     e = np.asarray(e, dtype=float)
     lo = np.asarray(f_min, dtype=float)
     hi = np.asarray(f_max, dtype=float)
@@ -311,56 +578,47 @@ def recruit(
         lam[done] = _multipliers_from_primal(A[done], e, lo, hi, F[done], opt.bound_tol_N)
 
     qp_frames = np.flatnonzero(consistent & ~inside)
-    if qp_frames.size:
-        F_qp = np.empty((qp_frames.size, m))
-        solvers: dict[int, NullSpaceQP] = {}
-        for j, k in enumerate(qp_frames):
-            r = int(rank[k])
-            Nk = N_full[k][:, r:]
-            qp = solvers.setdefault(m - r, NullSpaceQP(m - r, m, opt.piqp_max_iter))
-            mu, name = qp.solve(Nk / hi[:, None], (lo - F0[k]) / hi, (hi - F0[k]) / hi)
-            piqp_status[k] = name
-            F_qp[j] = np.clip(F0[k] + Nk @ mu, lo, hi)
-        lam0 = _multipliers_from_primal(A[qp_frames], e, lo, hi, F_qp, 1e-6 * hi)
-        F_pol, lam_pol, conv = dual_newton(
-            A[qp_frames], b[qp_frames], e, lo, hi, lam0, tol[qp_frames], opt.newton_max_iter
+    if qp_frames.size and opt.solver == "active-set":
+        # The dual Newton method alone, from the multipliers of F0 (F0 = E^-1 A^T lambda / 2).
+        Aq = A[qp_frames]
+        lam0 = _multipliers_from_primal(Aq, e, lo, hi, F0[qp_frames], -np.inf)
+        F_as, lam_as, conv = dual_newton(
+            Aq, b[qp_frames], e, lo, hi, lam0, tol[qp_frames], opt.newton_max_iter
         )
         ok = qp_frames[conv]
-        F[ok] = F_pol[conv]
-        lam[ok] = lam_pol[conv]
+        F[ok] = F_as[conv]
+        lam[ok] = lam_as[conv]
         status[ok] = SOLVED
-        method[ok] = "qp"
-        piqp_diff[qp_frames] = np.max(np.abs(F_qp - F_pol), axis=1)
-        not_ok = qp_frames[~conv]
-        F[not_ok] = F_qp[~conv]
-        if not_ok.size:
-            logger.debug("%d QP frame(s) did not verify; checking feasibility", not_ok.size)
-
-    # Frames not yet solved: decide feasibility exactly with bounded least squares.
-    for k in np.flatnonzero(status != SOLVED):
-        fit = lsq_linear(A[k], b[k], bounds=(lo, hi), method="bvls", tol=1e-14, lsmr_tol=None)
-        b_star = A[k] @ fit.x
-        gap = np.max(np.abs(b_star - b[k]))
-        target = b[k] if gap <= tol[k] else b_star
-        F_k, lam_k, conv_k = dual_newton(
-            A[k : k + 1],
-            target[None],
-            e,
-            lo,
-            hi,
-            np.zeros((1, A.shape[1])),
-            np.array([max(tol[k], 1e-9 * (1.0 + np.abs(target).max()))]),
-            max_iter=200,
+        method[ok] = "active-set"
+        qp_frames = qp_frames[~conv]
+    if qp_frames.size:
+        F_qp, names = _piqp_null_space(
+            A, F0[qp_frames], N_full[qp_frames], rank[qp_frames], lo, hi, opt.piqp_max_iter, {}
         )
-        if gap <= tol[k]:
-            F[k] = F_k[0] if conv_k[0] else fit.x
-            status[k] = SOLVED if conv_k[0] else FAILED
-            method[k] = "qp" if conv_k[0] else "none"
-            lam[k] = lam_k[0] if conv_k[0] else np.nan
-        else:
-            F[k] = F_k[0] if conv_k[0] else fit.x
-            status[k] = INFEASIBLE
-            method[k] = "best-effort"
+        piqp_status[qp_frames] = names
+        # PIQP's infeasibility claims are not trusted: those frames go to the exact check below.
+        claimed = np.isin(names.astype(str), ("PIQP_PRIMAL_INFEASIBLE", "PIQP_DUAL_INFEASIBLE"))
+        pol = ~claimed
+        F[qp_frames] = F_qp
+        if pol.any():
+            rows = qp_frames[pol]
+            lam0 = _multipliers_from_primal(A[rows], e, lo, hi, F_qp[pol], 1e-6 * hi)
+            F_pol, lam_pol, conv = dual_newton(
+                A[rows], b[rows], e, lo, hi, lam0, tol[rows], opt.newton_max_iter
+            )
+            ok = rows[conv]
+            F[ok] = F_pol[conv]
+            lam[ok] = lam_pol[conv]
+            status[ok] = SOLVED
+            method[ok] = "qp"
+            piqp_diff[rows] = np.max(np.abs(F_qp[pol] - F_pol), axis=1)
+            if (~conv).any():
+                logger.debug("%d QP frame(s) did not verify; checking feasibility", (~conv).sum())
+
+    # Frames not yet solved: decide feasibility exactly (least moment violation within the box).
+    rest = np.flatnonzero(status != SOLVED)
+    if rest.size:
+        _resolve_unsolved(A, b, e, lo, hi, tol, rest, F, lam, status, method)
     residual = np.einsum("nim,nm->ni", A, F) - b
     return Recruitment(
         F=F,
@@ -375,3 +633,56 @@ def recruit(
         piqp_status=piqp_status.astype(str),
         piqp_max_abs_diff_N=piqp_diff,
     )
+
+
+def _resolve_unsolved(A, b, e, lo, hi, tol, rest, F, lam, status, method):
+    """Least violation, feasibility and the least-cost force of the frames ``rest`` (in place).
+
+    b* = A F_ls is the closest reachable moment (F_ls from :func:`least_violation`, or BVLS where
+    that is not verified). Where |b* - b| <= tol the frame is feasible: the dual Newton method on
+    b (``solved`` when it verifies, else ``failed`` with the BVLS force). Otherwise it is
+    ``infeasible``: the least-cost force that produces b* (F_ls itself where that is the only
+    one, else the dual Newton method on b*, else F_ls).
+    """
+    Ar, br = A[rest], b[rest]
+    F_ls, unique, verified = least_violation(Ar, br, lo, hi)
+    for j in np.flatnonzero(~verified):
+        F_ls[j] = _bvls(Ar[j], br[j], lo, hi)
+    b_star = np.einsum("nim,nm->ni", Ar, F_ls)
+    gap = np.max(np.abs(b_star - br), axis=1)
+    feasible = gap <= tol[rest]
+    target = np.where(feasible[:, None], br, b_star)
+    newton_tol = np.where(
+        feasible, tol[rest], np.maximum(tol[rest], 1e-9 * (1.0 + np.abs(target).max(axis=1)))
+    )
+    need = feasible | ~unique
+    F_dn = F_ls.copy()
+    lam_dn = np.full((rest.size, A.shape[1]), np.nan)
+    conv = ~feasible & unique
+    if need.any():
+        F_n, lam_n, conv_n = dual_newton(
+            Ar[need],
+            target[need],
+            e,
+            lo,
+            hi,
+            np.zeros((need.sum(), A.shape[1])),
+            newton_tol[need],
+            max_iter=200,
+        )
+        F_dn[need] = F_n
+        lam_dn[need] = lam_n
+        conv[need] = conv_n
+    for j in np.flatnonzero(~conv & verified):  # not converged: the BVLS force, as documented
+        F_ls[j] = _bvls(Ar[j], br[j], lo, hi)
+    F_best = np.where(conv[:, None], F_dn, F_ls)
+    F[rest] = F_best
+    sol = feasible & conv
+    status[rest[sol]] = SOLVED
+    method[rest[sol]] = "qp"
+    lam[rest[sol]] = lam_dn[sol]
+    fail = feasible & ~conv
+    status[rest[fail]] = FAILED
+    method[rest[fail]] = "none"
+    status[rest[~feasible]] = INFEASIBLE
+    method[rest[~feasible]] = "best-effort"
