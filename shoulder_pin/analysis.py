@@ -1,15 +1,28 @@
 """The pipeline over a motion: dynamics -> muscle paths -> moment arms -> recruitment -> reaction.
 
 This is the one place that strings the steps together (see the data flow in the README).
+
+Everything is vectorized over frames except Pinocchio's RNEA (a lean loop of ``pin.rnea``) and the
+PIQP solves of the frames whose pseudo-inverse solution violates a bound. Memory is linear in the
+number of frames; :func:`analyze_chunks` and :func:`analyze_to_csv` process long inputs in chunks
+(the muscle paths keep their side of the spheres across chunk boundaries) and give the same
+numbers as one :func:`analyze` call.
 """
 
 from __future__ import annotations
 
+import csv
 import logging
+import os
+import time
+from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 
 from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.euler import body_acceleration, body_velocity, euler_to_quaternion_xyzw
+from shoulder_pin.fileio import atomic_writer
 from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
 from shoulder_pin.moment_arms import moment_arms
 from shoulder_pin.motions import Motion
@@ -17,12 +30,17 @@ from shoulder_pin.muscle_paths import muscle_paths
 from shoulder_pin.parameters import ModelParameters, load_parameters
 from shoulder_pin.recruitment import RecruitmentOptions, recruit
 from shoulder_pin.results import Results
+from shoulder_pin.sphere_wrapping import WrapState
 
 logger = logging.getLogger(__name__)
 
 FORMULATIONS: tuple[str, ...] = ("body", "euler")
 """``body``: B F = M (spherical joint, no gimbal lock; default). ``euler``: W F = Q (the paper's
 literal Eq. 5, rank-revealing at theta = 0). Both give the same forces where P is invertible."""
+
+STAGES: tuple[str, ...] = ("dynamics", "geometry", "recruitment", "reaction")
+"""Keys of the ``timings`` that :func:`analyze` fills: RNEA and the centre-of-mass acceleration;
+muscle paths and moment arms; recruitment; joint reaction and glenoid angle [s]."""
 
 
 def analyze(
@@ -33,6 +51,8 @@ def analyze(
     arm: ArmModel | None = None,
     continuous: bool = True,
     options: RecruitmentOptions | None = None,
+    timings: dict[str, float] | None = None,
+    wrap_state: WrapState | None = None,
 ) -> Results:
     """Muscle forces and joint reaction along a motion.
 
@@ -43,6 +63,9 @@ def analyze(
         arm: a prebuilt :class:`ArmModel` for these parameters (reused across calls).
         continuous: keep muscle paths on their side of the spheres from frame to frame.
         options: recruitment tolerances and solver settings.
+        timings: if given, filled with the seconds spent in each of :data:`STAGES` (added to).
+        wrap_state: the muscle paths' state at the frame before this motion's first one
+            (``results.wrap_end_state`` of the previous chunk), to continue a sequence.
 
     Returns:
         The results table and its parts.
@@ -51,17 +74,27 @@ def analyze(
         raise ValueError(f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}")
     params = params if params is not None else load_parameters()
     arm = arm if arm is not None else ArmModel(params)
+    clock = _Clock(timings)
     q, qd, qdd = motion.q, motion.qd, motion.qdd
-    Q = arm.generalized_forces(q, qd, qdd)
-    M = arm.body_moments(q, qd, qdd)
-    paths = muscle_paths(params, q, continuous=continuous)
+    # Dynamics: the spherical RNEA gives M; Q = P M (the identity tested in test_arm_model) in
+    # the body form, RNEA on the Euler chain in the Euler form (where Q is the constraint).
+    w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
+    M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
+    Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
+    clock.lap("dynamics")
+    paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state)
     arms = moment_arms(paths)
+    if Q is None:
+        Q = np.einsum("nij,nj->ni", arms.P, M)
+    clock.lap("geometry")
     if formulation == "body":
         A, b = arms.B, M
     else:
         A, b = arms.W, Q
     rec = recruit(A, b, params.cost_diagonal, params.f_min_vector_N, params.f_max_N, options)
-    acc = arm.com_acceleration(q, qd, qdd)
+    clock.lap("recruitment")
+    acc = arm.com_acceleration_body(paths.R_humerus, w, dw)
+    clock.lap("dynamics")
     R = joint_reaction(
         arm.mass_kg, acc, params.gravity_vector, rec.F, paths.force_directions(params.force_side)
     )
@@ -69,7 +102,7 @@ def analyze(
     n_bad = int(np.sum(rec.status != "solved"))
     if n_bad:
         logger.info("%s: %d of %d frame(s) not solved", motion.name, n_bad, motion.n_frames)
-    return Results(
+    results = Results(
         motion=motion,
         params=params,
         formulation=formulation,
@@ -83,4 +116,111 @@ def analyze(
         R=R,
         glenoid_angle_deg=angle,
         com_acceleration=acc,
+        wrap_end_state=paths.wrap.end_state() if continuous else None,
     )
+    clock.lap("reaction")
+    return results
+
+
+class _Clock:
+    """Accumulates perf_counter laps into a dict (no-op without one)."""
+
+    def __init__(self, timings: dict[str, float] | None) -> None:
+        self.timings = timings
+        self.t = time.perf_counter()
+
+    def lap(self, stage: str) -> None:
+        if self.timings is None:
+            return
+        now = time.perf_counter()
+        self.timings[stage] = self.timings.get(stage, 0.0) + now - self.t
+        self.t = now
+
+
+def motion_slice(motion: Motion, start: int, stop: int) -> Motion:
+    """Frames start..stop-1 of a motion, as a motion of its own (same name and metadata)."""
+    return Motion(
+        name=motion.name,
+        time_s=motion.time_s[start:stop],
+        q=motion.q[start:stop],
+        qd=motion.qd[start:stop],
+        qdd=motion.qdd[start:stop],
+        metadata={**motion.metadata, "frames": [start, stop]},
+    )
+
+
+def analyze_chunks(
+    motion: Motion,
+    params: ModelParameters | None = None,
+    *,
+    chunk_frames: int = 10_000,
+    formulation: str = "body",
+    arm: ArmModel | None = None,
+    continuous: bool = True,
+    options: RecruitmentOptions | None = None,
+    timings: dict[str, float] | None = None,
+) -> Iterator[Results]:
+    """:func:`analyze` chunk by chunk (memory bounded by ``chunk_frames``), same numbers.
+
+    The muscle paths' wrap state is carried from each chunk into the next, so the side kept on
+    each sphere is the one a single call would keep; every other step is frame by frame.
+
+    Yields:
+        The results of frames [0, chunk), [chunk, 2 chunk), ... in order.
+    """
+    if chunk_frames < 1:
+        raise ValueError(f"chunk_frames = {chunk_frames}: must be >= 1")
+    params = params if params is not None else load_parameters()
+    arm = arm if arm is not None else ArmModel(params)
+    state = None
+    for start in range(0, motion.n_frames, chunk_frames):
+        part = motion_slice(motion, start, min(start + chunk_frames, motion.n_frames))
+        res = analyze(
+            part,
+            params,
+            formulation=formulation,
+            arm=arm,
+            continuous=continuous,
+            options=options,
+            timings=timings,
+            wrap_state=state,
+        )
+        state = res.wrap_end_state
+        yield res
+
+
+def analyze_to_csv(
+    motion: Motion,
+    path: str | os.PathLike[str],
+    params: ModelParameters | None = None,
+    *,
+    chunk_frames: int = 10_000,
+    force: bool = False,
+    **kwargs,
+) -> dict[str, int]:
+    """Stream the results table of :meth:`Results.columns` to a CSV file, chunk by chunk.
+
+    Written atomically (the file appears complete or not at all); floats as ``repr``. Other
+    keyword arguments go to :func:`analyze_chunks`.
+
+    Returns:
+        Counts: frames, and frames per status.
+    """
+    counts: dict[str, int] = {"n_frames": 0}
+    with atomic_writer(Path(path), force=force) as fh:
+        writer = csv.writer(fh, lineterminator="\n")
+        for k, res in enumerate(
+            analyze_chunks(motion, params, chunk_frames=chunk_frames, **kwargs)
+        ):
+            cols = res.columns()
+            if k == 0:
+                writer.writerow(list(cols))
+            text = [
+                v.astype(str) if v.dtype.kind in "US" else [repr(float(x)) for x in v]
+                for v in cols.values()
+            ]
+            writer.writerows(zip(*text, strict=True))
+            counts["n_frames"] += res.n_frames
+            for st in np.unique(res.status):
+                counts[f"n_{st}"] = counts.get(f"n_{st}", 0) + int(np.sum(res.status == st))
+    return counts

@@ -20,7 +20,12 @@ import numpy as np
 import pinocchio as pin
 
 from shoulder_pin.errors import ModelFileError
-from shoulder_pin.euler import body_acceleration, body_velocity, euler_to_quaternion_xyzw
+from shoulder_pin.euler import (
+    body_acceleration,
+    body_velocity,
+    euler_to_quaternion_xyzw,
+    humerus_rotation,
+)
 from shoulder_pin.parameters import ModelParameters
 
 EULER_JOINTS: tuple[str, ...] = ("plane_of_elevation", "elevation", "axial_rotation")
@@ -211,14 +216,37 @@ class ArmModel:
         self, quat_xyzw: np.ndarray, w_body: np.ndarray, dw_body: np.ndarray, single: bool = False
     ) -> np.ndarray:
         """RNEA of the spherical model: quaternions (n, 4), body velocity, acceleration (n, 3)."""
-        model, data = self.spherical_model, self.spherical_data
+        model, data, rnea = self.spherical_model, self.spherical_data, pin.rnea
         out = np.empty_like(w_body)
         for k in range(w_body.shape[0]):
-            out[k] = pin.rnea(model, data, quat_xyzw[k], w_body[k], dw_body[k])
+            out[k] = rnea(model, data, quat_xyzw[k], w_body[k], dw_body[k])
         return out[0] if single else out
 
     def com_acceleration(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Acceleration of the centre of mass of arm + load in the fixed frame, (n, 3) [m/s^2]."""
+        """Acceleration of the centre of mass of arm + load in the fixed frame, (n, 3) [m/s^2].
+
+        Closed form of the rigid body about the fixed joint centre (vectorized):
+        a = R (dw x c + w x (w x c)), with w, dw the body angular velocity and acceleration and c
+        the centre of mass in the humerus frame; it equals Pinocchio's ``centerOfMass`` (see
+        :meth:`com_acceleration_pinocchio`).
+        """
+        q2, qd2, qdd2 = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd, qdd))
+        return self.com_acceleration_body(
+            humerus_rotation(q2), body_velocity(q2, qd2), body_acceleration(q2, qd2, qdd2)
+        )
+
+    def com_acceleration_body(
+        self, R_humerus: np.ndarray, w_body: np.ndarray, dw_body: np.ndarray
+    ) -> np.ndarray:
+        """COM acceleration R (dw x c + w x (w x c)); R (n, 3, 3), w, dw (n, 3) [m/s^2]."""
+        c = self.com_humerus_m
+        a_body = np.cross(dw_body, c) + np.cross(w_body, np.cross(w_body, c))
+        return np.einsum("nij,nj->ni", R_humerus, a_body)
+
+    def com_acceleration_pinocchio(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> np.ndarray:
+        """The same acceleration by ``pin.centerOfMass`` on the Euler chain, frame by frame."""
         q2, qd2, qdd2 = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, qd, qdd))
         model, data = self.euler_model, self.euler_data
         out = np.empty_like(q2)

@@ -15,7 +15,7 @@ import numpy as np
 
 from shoulder_pin.euler import humerus_rotation, rot_x
 from shoulder_pin.parameters import ModelParameters
-from shoulder_pin.sphere_wrapping import SphereWrap, wrap_sphere
+from shoulder_pin.sphere_wrapping import SphereWrap, WrapState, wrap_sphere
 
 
 def scapula_rotation(params: ModelParameters, q: np.ndarray) -> np.ndarray:
@@ -93,6 +93,7 @@ def muscle_paths(
     *,
     continuous: bool = True,
     scapula_q: np.ndarray | None = None,
+    previous: WrapState | None = None,
 ) -> MusclePaths:
     """Compute the muscle paths for humerus angles q.
 
@@ -102,6 +103,8 @@ def muscle_paths(
         continuous: keep each path on its side of its sphere from frame to frame (through
             collinear poses); False treats every frame alone (shortest path).
         scapula_q: angles that set the scapula (default: the rhythm follows q).
+        previous: with ``continuous``, the wrap state of the frame before q[0]
+            (``paths.wrap.end_state()`` of the previous chunk), so that chunks join seamlessly.
 
     Returns:
         The paths (frames on the first axis).
@@ -119,5 +122,6 @@ def muscle_paths(
         params.wrap_radii_m,
         continuous_axis=0 if continuous else None,
         names=params.muscle_names,
+        previous=previous if continuous else None,
     )
     return MusclePaths(q=q2, R_humerus=humerus_rotation(q2), wrap=wrap, names=params.muscle_names)

@@ -49,6 +49,8 @@ class Results:
         R: joint reaction (scapula on humerus, fixed frame), shape (n, 3) [N].
         glenoid_angle_deg: angle of R to the outward glenoid normal, shape (n,) [deg].
         com_acceleration: of arm + load, shape (n, 3) [m/s^2].
+        wrap_end_state: the muscle paths' state at the last frame (to continue the sequence in
+            the next chunk, see :func:`shoulder_pin.analysis.analyze_chunks`); None if unknown.
     """
 
     motion: Motion
@@ -64,6 +66,7 @@ class Results:
     R: np.ndarray
     glenoid_angle_deg: np.ndarray
     com_acceleration: np.ndarray
+    wrap_end_state: Any = None
 
     @property
     def n_frames(self) -> int:

@@ -35,6 +35,19 @@ DEFAULT_FALLBACK_NORMAL = np.array([1.0, 0.0, 0.0])
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
+class WrapState:
+    """What the side-keeping rule needs from the frame before a chunk of frames.
+
+    Attributes:
+        normal: the previous frame's plane normal (after side keeping), shape (..., 3).
+        wrapped_shortest: whether the previous frame's shortest path touched the sphere, (...).
+    """
+
+    normal: np.ndarray
+    wrapped_shortest: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
 class SphereWrap:
     """The path of a muscle over its sphere, for every sample of the broadcast shape (...).
 
@@ -53,6 +66,8 @@ class SphereWrap:
         direction_insertion: unit vector from I along the path (pull on the insertion), (..., 3).
         direction_origin: unit vector from the origin-side contact towards O (the direction of the
             muscle's net force on the bone that carries the sphere), shape (..., 3).
+        wrapped_shortest: where the shortest path (before side keeping) touches the sphere, (...);
+            with ``normal`` it is the state carried into the next chunk (:meth:`end_state`).
     """
 
     origin: np.ndarray
@@ -66,6 +81,19 @@ class SphereWrap:
     arc_angle: np.ndarray
     direction_insertion: np.ndarray
     direction_origin: np.ndarray
+    wrapped_shortest: np.ndarray | None = None
+
+    def end_state(self, axis: int = 0) -> WrapState:
+        """The state at the last sample along ``axis``, to continue the sequence in another call.
+
+        Pass it as ``previous`` to :func:`wrap_sphere` on the next chunk of frames: the result
+        is then the same as one call on all frames (the side of every path is kept).
+        """
+        shortest = self.wrapped if self.wrapped_shortest is None else self.wrapped_shortest
+        return WrapState(
+            normal=np.take(self.normal, -1, axis=axis % self.length.ndim),
+            wrapped_shortest=np.take(shortest, -1, axis=axis % self.length.ndim),
+        )
 
     def moment_at_insertion(self) -> np.ndarray:
         """I x d_I: moment about the centre per unit tension, at the insertion, (..., 3) [m]."""
@@ -144,6 +172,7 @@ def wrap_sphere(
     continuous_axis: int | None = None,
     fallback_normal: np.ndarray = DEFAULT_FALLBACK_NORMAL,
     names: tuple[str, ...] | None = None,
+    previous: WrapState | None = None,
 ) -> SphereWrap:
     """Shortest path from ``origin`` to ``insertion`` over a sphere of ``radius`` centred at 0.
 
@@ -155,6 +184,8 @@ def wrap_sphere(
             keeps its side of the sphere through collinear poses. None treats every sample alone.
         fallback_normal: the preferred plane normal where O, I and the centre are exactly collinear.
         names: labels of the last axis of (...) (muscle names), used in error messages.
+        previous: with ``continuous_axis``, the state of the frame just before the first one
+            (:meth:`SphereWrap.end_state` of the previous chunk); None starts a new sequence.
 
     Returns:
         The paths, as a :class:`SphereWrap`.
@@ -192,11 +223,22 @@ def wrap_sphere(
     alpha_i = np.arccos(r / b)
     gamma = np.arctan2(np.sum(n * cross, -1), cos_g)  # in [0, pi] for the raw normal
     wrapped = gamma - alpha_o - alpha_i > 0.0
-    if continuous_axis is not None and shape and shape[continuous_axis] > 1:
+    shortest = wrapped
+    if (
+        continuous_axis is not None
+        and shape
+        and (shape[continuous_axis] > 1 or previous is not None)
+    ):
         ax = continuous_axis % len(shape)
-        n_prev = np.roll(n, 1, axis=ax)
-        flip = np.where(np.sum(n * n_prev, -1) < 0.0, -1.0, 1.0)
-        sigma = _keep_side(flip, wrapped, ax)
+        n_seq, w_seq = n, wrapped
+        if previous is not None:  # prepend the previous frame (its normal already side-kept)
+            n_seq = np.concatenate([np.expand_dims(previous.normal, ax), n], axis=ax)
+            w_seq = np.concatenate([np.expand_dims(previous.wrapped_shortest, ax), w_seq], ax)
+        n_prev = np.roll(n_seq, 1, axis=ax)
+        flip = np.where(np.sum(n_seq * n_prev, -1) < 0.0, -1.0, 1.0)
+        sigma = _keep_side(flip, w_seq, ax)
+        if previous is not None:
+            sigma = np.take(sigma, np.arange(1, sigma.shape[ax]), axis=ax)
         n = n * sigma[..., None]
         gamma = np.mod(np.arctan2(np.sum(n * cross, -1), cos_g), 2.0 * np.pi)
         wrapped = gamma - alpha_o - alpha_i > 0.0
@@ -224,4 +266,5 @@ def wrap_sphere(
         arc_angle=arc,
         direction_insertion=d_ins,
         direction_origin=d_org,
+        wrapped_shortest=shortest,
     )
