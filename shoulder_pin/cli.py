@@ -71,6 +71,17 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Time the batched pipeline against the per-frame reference; print the report."""
+    from shoulder_pin.benchmark import run_benchmark
+
+    if args.frames < 2:
+        raise ShoulderPinError(f"--frames {args.frames}: must be >= 2")
+    for line in run_benchmark(args.frames, naive_frames=args.naive_frames, solver=args.solver):
+        print(line)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``shoulder-pin``."""
     parser = argparse.ArgumentParser(
@@ -90,6 +101,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--step", type=float, default=1.0, help="elevation step [deg] (default: 1)")
     _add_common(p)
     p.set_defaults(func=cmd_moment_arms)
+
+    p = sub.add_parser("bench", help="benchmark the batched pipeline against the per-frame loop")
+    p.add_argument("--frames", type=int, default=20_000, help="frames (default: 20000)")
+    p.add_argument("--naive-frames", type=int, default=None, help="frames for the naive loop")
+    p.add_argument("--solver", default="piqp", choices=("piqp", "active-set"))
+    p.set_defaults(func=cmd_bench)
     return parser
 
 

@@ -1,0 +1,110 @@
+"""Benchmark: the batched pipeline against the per-frame reference, in one process and one run.
+
+:func:`run_benchmark` returns the report as lines of text (the CLI and
+``benchmarks/bench_pipeline.py`` print them); its last line is
+``frames_per_s=<batched> ratio=<batched/naive>``.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import time
+import tracemalloc
+
+import numpy as np
+
+from shoulder_pin.analysis import STAGES, analyze, motion_slice
+from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.motions import builtin_motion
+from shoulder_pin.naive import analyze_naive
+from shoulder_pin.parameters import load_parameters
+from shoulder_pin.recruitment import SOLVED, RecruitmentOptions
+
+MOTION = "slow-abduction-rotation"
+
+
+def compare(batched_F, batched_status, naive_F, naive_status) -> dict[str, float]:
+    """Max |F| differences (all frames, solved frames) [N] and the number of status mismatches."""
+    d = np.max(np.abs(batched_F - naive_F), axis=1)
+    solved = (batched_status == SOLVED) & (naive_status == SOLVED)
+    return {
+        "max_dF_N": float(d.max()),
+        "max_dF_solved_N": float(d[solved].max()) if solved.any() else 0.0,
+        "status_mismatches": int(np.sum(batched_status != naive_status)),
+    }
+
+
+def run_benchmark(
+    n_frames: int = 20_000,
+    *,
+    naive_frames: int | None = None,
+    repeats: int = 3,
+    solver: str = "piqp",
+) -> list[str]:
+    """Time both pipelines on the slow abduction with conjunct rotation; return the report.
+
+    Args:
+        n_frames: frames of the motion.
+        naive_frames: run the per-frame reference on the first this many frames only (its rate
+            is then extrapolated, and the report says so); None: all frames.
+        repeats: the batched pipeline's time is the best of this many runs.
+        solver: the batched pipeline's recruitment solver (see ``recruitment.SOLVERS``).
+    """
+    params = load_parameters()
+    arm = ArmModel(params)
+    motion = builtin_motion(MOTION, n_frames)
+    options = RecruitmentOptions(solver=solver)
+    lines = [
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpu(s),"
+        f" python {platform.python_version()}, numpy {np.__version__},"
+        f" OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}",
+        f"motion: {MOTION}, {n_frames} frames; batched solver: {solver}",
+    ]
+    analyze(motion_slice(motion, 0, min(200, n_frames)), params, arm=arm, options=options)
+    best, best_t, res = np.inf, {}, None
+    for _ in range(repeats):
+        timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        res = analyze(motion, params, arm=arm, options=options, timings=timings)
+        dt = time.perf_counter() - t0
+        if dt < best:
+            best, best_t = dt, timings
+    rec = res.recruitment
+    n_ref = n_frames if naive_frames is None else min(naive_frames, n_frames)
+    part = motion if n_ref == n_frames else motion_slice(motion, 0, n_ref)
+    t0 = time.perf_counter()
+    naive = analyze_naive(part, params, arm=arm)
+    t_naive = time.perf_counter() - t0
+    fps_b = n_frames / best
+    fps_n = n_ref / t_naive
+    cmp = compare(res.F[:n_ref], res.status[:n_ref], naive.F, naive.status)
+    dR = float(np.max(np.abs(res.R[:n_ref] - naive.R)))
+    tracemalloc.start()
+    analyze(motion, params, arm=arm, options=options)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    counts = {str(s): int(np.sum(res.status == s)) for s in np.unique(res.status)}
+    lines += [
+        f"frames: {counts}; pseudo-inverse only: {int(np.sum(rec.method == 'pseudo-inverse'))},"
+        f" PIQP calls: {rec.n_qp}, PIQP status: "
+        + str({str(s): int(np.sum(rec.piqp_status == s)) for s in np.unique(rec.piqp_status) if s}),
+        f"batched: {best:.3f} s (best of {repeats}) = {fps_b:,.0f} frames/s",
+        "  split: "
+        + ", ".join(
+            f"{k} {best_t.get(k, 0.0):.3f} s ({100 * best_t.get(k, 0.0) / best:.0f}%)"
+            for k in STAGES
+        ),
+        f"naive (per frame, PIQP on every frame): {t_naive:.3f} s for {n_ref} frames"
+        f" = {fps_n:,.0f} frames/s"
+        + ("" if n_ref == n_frames else f" (EXTRAPOLATED from {n_ref} of {n_frames} frames)"),
+        f"agreement on {n_ref} frames: max |dF| = {cmp['max_dF_N']:.2e} N (all frames, incl."
+        f" infeasible best effort), {cmp['max_dF_solved_N']:.2e} N (solved frames),"
+        f" max |dR| = {dR:.2e} N, status mismatches = {cmp['status_mismatches']}",
+        f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
+        f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
+        f"frames_per_s={fps_b:.0f} ratio={fps_b / fps_n:.1f}",
+    ]
+    return lines

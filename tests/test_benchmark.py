@@ -1,0 +1,69 @@
+"""The batched pipeline against the per-frame reference, and chunked against unchunked."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shoulder_pin.analysis import analyze, analyze_chunks, analyze_to_csv, motion_slice
+from shoulder_pin.benchmark import compare
+from shoulder_pin.motions import builtin_motion
+from shoulder_pin.naive import analyze_naive
+from shoulder_pin.recruitment import RecruitmentOptions
+
+
+def _motion():
+    # 3000 frames up to 150 deg: frames 2400..2700 hold infeasible frames from about 2567
+    # (high elevation with conjunct rotation) and QP frames before them.
+    return builtin_motion("slow-abduction-rotation", 3000)
+
+
+def test_batched_equals_naive_forces_and_statuses(params, arm):
+    """Batched and per-frame pipelines give the same forces (1e-6 N) and the same statuses."""
+    part = motion_slice(_motion(), 2400, 2700)
+    res = analyze(part, params, arm=arm)
+    ref = analyze_naive(part, params, arm=arm)
+    cmp = compare(res.F, res.status, ref.F, ref.status)
+    assert cmp["status_mismatches"] == 0
+    assert set(res.status) >= {"solved", "infeasible"}
+    assert cmp["max_dF_N"] < 1e-6
+    assert np.max(np.abs(res.R - ref.R)) < 1e-5
+
+
+def test_active_set_solver_agrees_with_piqp(params, arm):
+    """solver='active-set' gives the PIQP path's forces and statuses in the body form."""
+    part = motion_slice(_motion(), 2400, 2700)
+    a = analyze(part, params, arm=arm)
+    b = analyze(part, params, arm=arm, options=RecruitmentOptions(solver="active-set"))
+    assert np.array_equal(a.status, b.status)
+    assert np.max(np.abs(a.F - b.F)) < 1e-6
+
+
+def test_chunked_equals_unchunked(params, arm, tmp_path):
+    """Chunks (wrap state carried across boundaries) give the results of one call."""
+    motion = motion_slice(_motion(), 0, 1500)
+    whole = analyze(motion, params, arm=arm)
+    parts = list(analyze_chunks(motion, params, chunk_frames=337, arm=arm))
+    F = np.concatenate([p.F for p in parts])
+    assert np.max(np.abs(F - whole.F)) < 1e-9
+    assert np.array_equal(np.concatenate([p.wrapped for p in parts]), whole.wrapped)
+    n = np.concatenate([p.lengths_m for p in parts])
+    assert np.max(np.abs(n - whole.lengths_m)) < 1e-15
+    assert np.array_equal(np.concatenate([p.status for p in parts]), whole.status)
+    counts = analyze_to_csv(motion, tmp_path / "r.csv", params, chunk_frames=500, arm=arm)
+    assert counts["n_frames"] == motion.n_frames
+    assert len((tmp_path / "r.csv").read_text().splitlines()) == motion.n_frames + 1
+
+
+def test_wrap_state_carries_the_side_through_a_collinear_pose(params):
+    """Frame-by-frame wrapping with the carried state equals the whole-sequence wrapping."""
+    from shoulder_pin.muscle_paths import muscle_paths
+
+    q = np.zeros((181, 3))
+    q[:, 1] = -np.radians(np.linspace(0.0, 180.0, 181))
+    whole = muscle_paths(params, q)
+    state, lengths = None, []
+    for k in range(q.shape[0]):
+        p = muscle_paths(params, q[k], previous=state)
+        state = p.wrap.end_state()
+        lengths.append(p.lengths_m[0])
+    assert np.max(np.abs(np.array(lengths) - whole.lengths_m)) < 1e-15
