@@ -41,7 +41,8 @@ class Results:
         motion: the input motion.
         params: the parameters used.
         formulation: ``"body"`` (M = B F) or ``"euler"`` (Q = W F), the constraint solved.
-        Q: generalized forces by RNEA on the Euler chain, shape (n, 3) [N m].
+        Q: generalized forces, shape (n, 3) [N m]: RNEA on the Euler chain (``euler``) or P M
+            (``body``; the two are equal to 1e-9 N m, see tests/test_arm_model.py).
         M: muscle moment in the humerus frame by RNEA on the spherical joint, shape (n, 3) [N m].
         W: moment arms P B, shape (n, 3, m) [m]; B: body-frame moment arms, shape (n, 3, m) [m].
         lengths_m: path lengths, shape (n, m) [m]; wrapped: wrap state, shape (n, m).
@@ -51,6 +52,8 @@ class Results:
         com_acceleration: of arm + load, shape (n, 3) [m/s^2].
         constraint_form: per frame, the constraint solved: ``"body"`` (B F = M) or ``"euler"``
             (W F = Q), shape (n,).
+        wrap_end_state: the muscle paths' state at the last frame (to continue the sequence in
+            the next chunk, see :func:`shoulder_pin.analysis.analyze_chunks`); None if unknown.
     """
 
     motion: Motion
@@ -67,6 +70,7 @@ class Results:
     glenoid_angle_deg: np.ndarray
     com_acceleration: np.ndarray
     constraint_form: np.ndarray
+    wrap_end_state: Any = None
 
     @property
     def n_frames(self) -> int:
