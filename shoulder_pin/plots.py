@@ -6,7 +6,9 @@
   each movement, infeasible frames marked.
 - :func:`plot_kinematics`: Fig. 2, the movements' elevation and axial rotation over time.
 
-Every figure is written atomically (a failed run leaves no half-written PNG).
+Each function writes a PNG atomically (a failed run leaves no half-written file) and returns its
+path; with ``path=None`` it returns the matplotlib Figure instead (for notebooks). No pyplot
+state or backend is touched.
 """
 
 from __future__ import annotations
@@ -14,11 +16,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from shoulder_pin.fileio import atomic_writer
 from shoulder_pin.moment_arms import ROWS
@@ -41,10 +40,12 @@ _ROW_TITLES = {
 }
 
 
-def _save(fig: plt.Figure, path: str | Path, force: bool) -> Path:
+def _save(fig: Figure, path: str | Path | None, force: bool) -> Figure | Path:
+    """Write the figure as a PNG (atomically) and return the path; with no path, return it."""
+    if path is None:
+        return fig
     with atomic_writer(path, force=force, mode="wb") as fh:
         fig.savefig(fh, format="png", dpi=120)
-    plt.close(fig)
     return Path(path)
 
 
@@ -52,26 +53,27 @@ def plot_moment_arms(
     elevation_deg: np.ndarray,
     W: np.ndarray,
     names: Sequence[str],
-    path: str | Path,
+    path: str | Path | None,
     *,
     literature: Mapping[str, np.ndarray] | None = None,
     scapular_ratio: float | None = None,
     force: bool = False,
-) -> Path:
+) -> Path | Figure:
     """Fig. 3: the moment arms W over scapular-plane abduction.
 
     Args:
         elevation_deg: thoraco-humeral elevation, shape (n,) [deg].
         W: moment arms, shape (n, 3, m) [m] (the paper's sign).
         names: muscle names of W's columns.
-        path: the PNG to write.
+        path: the PNG to write; None returns the Figure.
         literature: optional cadaveric data, columns ``muscle``, ``angle_deg`` (glenohumeral),
             ``low_mm``, ``high_mm`` (abductor positive), drawn on the elevation panel.
         scapular_ratio: rhythm k, to convert the literature's glenohumeral angle to thoraco-humeral
             elevation (elevation = angle / (1 - k)); needed with ``literature``.
         force: overwrite an existing file.
     """
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharex=True)
+    fig = Figure(figsize=(13, 4.2))
+    axes = fig.subplots(1, 3, sharex=True)
     for r, row in enumerate(ROWS):
         ax = axes[r]
         for m, name in enumerate(names):
@@ -106,13 +108,16 @@ def plot_moment_arms(
     return _save(fig, path, force)
 
 
-def plot_forces(results: Mapping[str, Results], path: str | Path, *, force: bool = False) -> Path:
+def plot_forces(
+    results: Mapping[str, Results], path: str | Path, *, force: bool = False
+) -> Path | Figure:
     """Fig. 4: muscle forces (% F_max) and joint reaction (% BW) against elevation, per movement.
 
     Infeasible frames (best-effort forces) are shaded grey and their reaction drawn dashed.
     """
     n = len(results)
-    fig, axes = plt.subplots(2, n, figsize=(4.2 * n, 7), sharex=True, squeeze=False)
+    fig = Figure(figsize=(4.2 * n, 7))
+    axes = fig.subplots(2, n, sharex=True, squeeze=False)
     for j, (label, res) in enumerate(results.items()):
         elev = res.motion.elevation_deg()
         top, bottom = axes[0, j], axes[1, j]
@@ -160,11 +165,12 @@ def plot_forces(results: Mapping[str, Results], path: str | Path, *, force: bool
 
 
 def plot_kinematics(
-    results: Mapping[str, Results], path: str | Path, *, force: bool = False
-) -> Path:
+    results: Mapping[str, Results], path: str | Path | None, *, force: bool = False
+) -> Path | Figure:
     """Fig. 2: elevation and axial rotation against time for each movement."""
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.2), squeeze=False)
+    fig = Figure(figsize=(3.6 * n, 3.2))
+    axes = fig.subplots(1, n, squeeze=False)
     for j, (label, res) in enumerate(results.items()):
         ax = axes[0, j]
         t = res.motion.time_s
