@@ -109,7 +109,7 @@ def plot_moment_arms(
 
 
 def plot_forces(
-    results: Mapping[str, Results], path: str | Path, *, force: bool = False
+    results: Mapping[str, Results], path: str | Path | None, *, force: bool = False
 ) -> Path | Figure:
     """Fig. 4: muscle forces (% F_max) and joint reaction (% BW) against elevation, per movement.
 
