@@ -170,11 +170,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     print(f"wrote {out / 'summary.json'}, {out / 'report.md'} and the figures")
-    print("movement                  max R [% BW]  (paper)  infeasible frames")
+    print("movement                 max R [% BW]  solved frames only  (paper)  infeasible frames")
     for name in ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction"):
         s = summary[name]
+        solved = s["max_R_bw_pct_solved"]
+        solved_text = "-" if solved is None else f"{solved:.1f}"
         print(
-            f"{name:25s} {s['max_R_bw_pct']:8.1f}  ({summary['paper'][name]['max_R_bw_pct']:5.0f})"
+            f"{name:25s} {s['max_R_bw_pct']:11.1f}  {solved_text:>18s}"
+            f"  ({summary['paper'][name]['max_R_bw_pct']:5.0f})"
             f"  {s['n_infeasible']:4d} of {s['n_frames']}"
         )
     st = summary["static_45deg"]

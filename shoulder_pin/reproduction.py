@@ -380,7 +380,8 @@ def _report(summary: dict[str, Any]) -> str:
         f" with k = {p['rhythm.scapular_ratio']:.3g} (paper: about 30 and 110 deg). The sensitivity"
         " table shows the crossings for k = 1/2.",
         "",
-        "Elevation moment arms beside the cadaveric bands (abductor positive, mm; glenohumeral"
+        "Elevation moment arms beside the cadaveric data (a band for SS, single curves for the"
+        " others, IS left out by the source; abductor positive, mm; glenohumeral"
         " angle converted to elevation with the rhythm):",
         "",
         "| muscle | GH angle [deg] | ours [mm] | literature [mm] | within 2 mm |",
