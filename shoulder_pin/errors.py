@@ -44,5 +44,12 @@ class InfeasibleRecruitmentError(ShoulderPinError):
         self.residual_Nm = residual_Nm
 
 
-class OutputExistsError(ShoulderPinError, FileExistsError):
+class OutputError(ShoulderPinError, OSError):
+    """An output file cannot be written; names the file and the reason.
+
+    E.g. a file where a directory is needed, no permission, or the disk full.
+    """
+
+
+class OutputExistsError(OutputError, FileExistsError):
     """An output file exists already and overwriting was not asked for (``--force``)."""

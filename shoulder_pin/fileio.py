@@ -30,13 +30,13 @@ import logging
 import math
 import os
 import secrets
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
-from shoulder_pin.errors import MotionFileError, OutputExistsError
+from shoulder_pin.errors import MotionFileError, OutputError, OutputExistsError
 
 logger = logging.getLogger(__name__)
 
@@ -54,6 +54,54 @@ STO_RESERVED_KEYS = frozenset(
 
 def _exists_error(path: Path) -> OutputExistsError:
     return OutputExistsError(f"{path}: the output file exists already; use --force to overwrite it")
+
+
+def _os_error(path: Path, exc: OSError) -> OutputError:
+    reason = exc.strerror or str(exc)
+    where = f" ({exc.filename})" if exc.filename and os.fspath(exc.filename) != str(path) else ""
+    return OutputError(f"{path}: cannot write the output file: {reason}{where}")
+
+
+def check_targets(paths: Iterable[str | os.PathLike[str]], *, force: bool = False) -> list[Path]:
+    """Check, before anything is computed or written, that every output can be written.
+
+    A command that writes several files calls this first with all of them, so that an existing
+    file (without ``force``) or an unusable path is refused before the first file is written.
+
+    Args:
+        paths: every file the command will write.
+        force: existing files may be overwritten.
+
+    Returns:
+        The paths, as :class:`~pathlib.Path`.
+
+    Raises:
+        OutputExistsError: some targets exist and ``force`` is false (all of them are named).
+        OutputError: a target is a directory, or a parent is an existing non-directory.
+    """
+    targets = [Path(p) for p in paths]
+    for target in targets:
+        if target.is_dir():
+            raise OutputError(f"{target}: cannot write the output file: it is a directory")
+        parent = target.parent
+        while not parent.exists() and parent != parent.parent:
+            parent = parent.parent
+        if not parent.is_dir():
+            raise OutputError(
+                f"{target}: cannot write the output file: {parent} is a file, not a directory"
+            )
+    existing = [t for t in targets if t.exists()]
+    if existing and not force:
+        if len(existing) == 1:
+            raise OutputExistsError(
+                f"{existing[0]}: the output file exists already; use --force to overwrite it"
+                " (nothing was written)"
+            )
+        raise OutputExistsError(
+            f"{len(existing)} output files exist already: {', '.join(map(str, existing))};"
+            " use --force to overwrite them (nothing was written)"
+        )
+    return targets
 
 
 @contextlib.contextmanager
@@ -77,6 +125,8 @@ def atomic_writer(
 
     Raises:
         OutputExistsError: ``path`` exists and ``force`` is false.
+        OutputError: the file cannot be written (the parent is a file, no permission, disk full):
+            any ``OSError`` while creating, writing or renaming, with the path named.
         ValueError: ``mode`` is neither ``"w"`` nor ``"wb"``.
     """
     if mode not in ("w", "wb"):
@@ -84,10 +134,15 @@ def atomic_writer(
     target = Path(path)
     if target.exists() and not force:
         raise _exists_error(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
+    if target.is_dir():
+        raise OutputError(f"{target}: cannot write the output file: it is a directory")
     tmp = target.with_name(f".{target.name}.{secrets.token_hex(6)}.tmp")
-    # O_EXCL: never reuse a file; 0o666 lets the umask decide the permissions, as open() would.
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        # O_EXCL: never reuse a file; 0o666 lets the umask decide the permissions, as open() would.
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    except OSError as exc:
+        raise _os_error(target, exc) from exc
     try:
         if mode == "w":
             f: IO[Any] = open(fd, "w", encoding="utf-8", newline="\n")
@@ -108,6 +163,10 @@ def atomic_writer(
                 if target.exists():
                     raise _exists_error(target) from None
                 os.replace(tmp, target)
+    except OutputError:
+        raise
+    except OSError as exc:  # disk full, permissions, ...: the path named, no traceback in the CLI
+        raise _os_error(target, exc) from exc
     finally:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
@@ -296,6 +355,8 @@ def _read_lines(path: str | os.PathLike[str]) -> tuple[Path, list[str]]:
         raise MotionFileError(f"{p}: is a directory, not a file") from None
     except UnicodeDecodeError as exc:
         raise MotionFileError(f"{p}: not a UTF-8 text file ({exc})") from None
+    except OSError as exc:
+        raise MotionFileError(f"{p}: cannot read the file: {exc.strerror or exc}") from None
     if not text.strip():
         raise MotionFileError(f"{p}: the file is empty")
     return p, text.splitlines()
