@@ -222,7 +222,11 @@ class ModelParameters:
         raw = copy.deepcopy(dict(self.raw))
         for key, value in overrides.items():
             _set_key(raw, key, value)
-        return parameters_from_dict(raw, source=f"{self.source} + overrides")
+        try:
+            return parameters_from_dict(raw, source=f"{self.source} + overrides")
+        except ParameterError as exc:
+            keys = ", ".join(str(k) for k in overrides)
+            raise ParameterError(f"with the override(s) of {keys}: {exc}") from exc
 
     def summary(self) -> dict[str, Any]:
         """Every choice in force, as file keys and file units (for reports and JSON)."""
@@ -249,14 +253,22 @@ def _set_key(raw: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
     node: Any = raw
     for i, part in enumerate(parts[:-1]):
-        if not isinstance(node, dict) or part not in node:
+        if not isinstance(node, dict):
+            raise ParameterError(
+                f"unknown parameter key {key!r}: {'.'.join(parts[:i])!r} is a value, not a section"
+            )
+        if part not in node:
             raise ParameterError(
                 f"unknown parameter key {key!r}: no section {'.'.join(parts[: i + 1])!r}"
                 f" (sections: {', '.join(sorted(node)) if isinstance(node, dict) else '-'})"
             )
         node = node[part]
-    if not isinstance(node, dict) or parts[-1] not in node:
-        known = ", ".join(sorted(node)) if isinstance(node, dict) else "-"
+    if not isinstance(node, dict):
+        raise ParameterError(
+            f"unknown parameter key {key!r}: {'.'.join(parts[:-1])!r} is a value, not a section"
+        )
+    if parts[-1] not in node:
+        known = ", ".join(sorted(node))
         raise ParameterError(f"unknown parameter key {key!r} (known here: {known})")
     node[parts[-1]] = value
 
@@ -288,6 +300,11 @@ def load_parameters(
         text = file.read_text(encoding="utf-8")
     except OSError as exc:
         raise ParameterError(f"{file}: cannot read parameter file: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"{file}: not a UTF-8 text file (byte {exc.start}: {exc.reason}); a parameter file is"
+            " TOML text"
+        ) from None
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -295,13 +312,12 @@ def load_parameters(
     source = "default" if path is None else str(file)
     try:
         params = parameters_from_dict(raw, source=source)
-        if overrides:
-            params = params.with_overrides(overrides)
     except ParameterError as exc:
         if path is None:
             raise
         raise ParameterError(f"{file}: {exc}") from exc
-    return params
+    # An error here is the override's, not the file's: with_overrides names the key(s).
+    return params.with_overrides(overrides) if overrides else params
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -327,7 +343,13 @@ def _number(raw: Mapping[str, Any], section: str, key: str) -> float:
     value = raw[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(f"{name} = {value!r}: must be a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ParameterError(
+            f"{name} = an integer of {len(str(abs(value)))} digits: too large, must be a finite"
+            " number"
+        ) from None
     if not math.isfinite(value):
         raise ParameterError(f"{name} = {value}: must be finite")
     return value
@@ -335,6 +357,10 @@ def _number(raw: Mapping[str, Any], section: str, key: str) -> float:
 
 def _ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) -> float:
     section, _, key = name.rpartition(".")
+    if key not in raw:
+        raise ParameterError(
+            f"missing parameter {name!r} (a number in {unit}, plausible range [{lo:g}, {hi:g}])"
+        )
     value = _number(raw, section, key)
     if not lo <= value <= hi:
         raise ParameterError(
@@ -371,9 +397,11 @@ def _point(raw: Mapping[str, Any], name: str) -> np.ndarray:
 def _check_keys(node: Mapping[str, Any], allowed: tuple[str, ...] | set[str], where: str) -> None:
     unknown = sorted(set(node) - set(allowed))
     if unknown:
+        top = where == "<top level>"
+        names = ", ".join(repr(k if top else f"{where}.{k}") for k in unknown)
+        scope = "sections allowed at the top level" if top else f"allowed in [{where}]"
         raise ParameterError(
-            f"unknown parameter key(s) {', '.join(repr(f'{where}.{k}') for k in unknown)}"
-            f" (allowed in [{where}]: {', '.join(sorted(allowed))})"
+            f"unknown parameter key(s) {names} ({scope}: {', '.join(sorted(allowed))})"
         )
 
 
@@ -386,8 +414,10 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
     sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
     _check_keys(raw, sections, "<top level>")
     for section in sorted(sections):
-        if section not in raw or not isinstance(raw[section], Mapping):
+        if section not in raw:
             raise ParameterError(f"missing section [{section}]")
+        if not isinstance(raw[section], Mapping):
+            raise ParameterError(f"[{section}] must be a table of keys, got {raw[section]!r}")
     for section in sections - {"muscles"}:
         allowed = {
             n.split(".", 1)[1] for n in (*_SCALARS, *_STRINGS) if n.startswith(section + ".")
@@ -428,9 +458,9 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
             p = _point(node, f"{where}.{key}")
             if np.linalg.norm(p) <= radius:
                 raise ParameterError(
-                    f"{where}.{key} = {list(p)}: {np.linalg.norm(p):.3g} mm from the joint"
-                    f" centre, inside its wrapping sphere of radius {where}.wrap_radius_mm ="
-                    f" {radius:g} mm (a point must lie outside its sphere)"
+                    f"{where}.{key} = {[float(x) for x in p]}: {np.linalg.norm(p):.3g} mm from"
+                    " the joint centre, inside its wrapping sphere of radius"
+                    f" {where}.wrap_radius_mm = {radius:g} mm (a point must lie outside its sphere)"
                 )
             points[key] = TABLE_TO_MODEL @ p * 1e-3
         long_name = node.get("long_name", name)
