@@ -10,6 +10,7 @@ import logging
 import numpy as np
 
 from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.euler import singularity_measure
 from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
 from shoulder_pin.moment_arms import moment_arms
@@ -38,6 +39,7 @@ def analyze(
     arm: ArmModel | None = None,
     continuous: bool = True,
     options: RecruitmentOptions | None = None,
+    strict: bool = False,
 ) -> Results:
     """Muscle forces and joint reaction along a motion.
 
@@ -48,17 +50,29 @@ def analyze(
         arm: a prebuilt :class:`ArmModel` for these parameters (reused across calls).
         continuous: keep muscle paths on their side of the spheres from frame to frame.
         options: recruitment tolerances and solver settings.
+        strict: raise instead of returning when a frame is not solved.
 
     Returns:
-        The results table and its parts.
+        The results table and its parts; frames that are not solved carry their status
+        (``infeasible``: best effort with its residual; ``failed``).
+
+    Raises:
+        ParameterError: an unknown formulation.
+        MotionError: the motion's dynamics are not finite (velocities or accelerations too large);
+            names the frame.
+        WrappingError: a muscle point inside its sphere (names the muscle and frame).
+        InfeasibleRecruitmentError: ``strict`` and some frames are not solved (names them).
     """
     if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}")
+        raise ParameterError(
+            f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}"
+        )
     params = params if params is not None else load_parameters()
     arm = arm if arm is not None else ArmModel(params)
     q, qd, qdd = motion.q, motion.qd, motion.qdd
     Q = arm.generalized_forces(q, qd, qdd)
     M = arm.body_moments(q, qd, qdd)
+    _check_finite(motion, Q, M)
     paths = muscle_paths(params, q, continuous=continuous)
     arms = moment_arms(paths)
     if formulation == "body":
@@ -78,7 +92,7 @@ def analyze(
     n_bad = int(np.sum(rec.status != "solved"))
     if n_bad:
         logger.info("%s: %d of %d frame(s) not solved", motion.name, n_bad, motion.n_frames)
-    return Results(
+    results = Results(
         motion=motion,
         params=params,
         formulation=formulation,
@@ -94,3 +108,20 @@ def analyze(
         com_acceleration=acc,
         constraint_form=form,
     )
+    error = results.unsolved_error() if strict else None
+    if error is not None:
+        raise error
+    return results
+
+
+def _check_finite(motion: Motion, Q: np.ndarray, M: np.ndarray) -> None:
+    """Finite angles can still give infinite moments (huge velocities): name the first frame."""
+    bad = ~np.all(np.isfinite(Q) & np.isfinite(M), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise MotionError(
+            f"motion {motion.name!r}: the joint moments are not finite at frame {k}"
+            f" (t = {motion.time_s[k]:g} s; |qd| = {np.abs(motion.qd[k]).max():.3g} rad/s,"
+            f" |qdd| = {np.abs(motion.qdd[k]).max():.3g} rad/s^2): velocities or accelerations"
+            " beyond any physical movement"
+        )

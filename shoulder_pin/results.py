@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from shoulder_pin.errors import InfeasibleRecruitmentError
 from shoulder_pin.moment_arms import ROWS
 from shoulder_pin.motions import Motion
 from shoulder_pin.parameters import ModelParameters
@@ -31,6 +32,26 @@ BASE_COLUMNS: tuple[str, ...] = (
     "Q_theta_Nm",
     "Q_psi_Nm",
 )
+
+
+def frame_ranges(frames: np.ndarray) -> list[list[int]]:
+    """Runs of consecutive frame indices, e.g. [3, 4, 5, 9] -> [[3, 5], [9, 9]]."""
+    idx = np.asarray(frames, dtype=int).ravel()
+    if idx.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) != 1)
+    starts = np.concatenate([idx[:1], idx[breaks + 1]])
+    ends = np.concatenate([idx[breaks], idx[-1:]])
+    return [[int(a), int(b)] for a, b in zip(starts, ends, strict=True)]
+
+
+def format_frame_ranges(ranges: list[list[int]], limit: int = 4) -> str:
+    """Text for :func:`frame_ranges`: ``"frames 3-5, 9"`` (at most ``limit`` runs, then "...")."""
+    parts = [f"{a}" if a == b else f"{a}-{b}" for a, b in ranges[:limit]]
+    more = f", ... ({len(ranges) - limit} more runs)" if len(ranges) > limit else ""
+    return ("frame " if len(ranges) == 1 and ranges[0][0] == ranges[0][1] else "frames ") + (
+        ", ".join(parts) + more
+    )
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -171,7 +192,41 @@ class Results:
                 float(elev[infeasible].min()),
                 float(elev[infeasible].max()),
             ]
+        out["infeasible_frames"] = frame_ranges(np.flatnonzero(infeasible))
+        out["failed_frames"] = frame_ranges(np.flatnonzero(~solved & ~infeasible))
         return out
+
+    def unsolved_error(self) -> InfeasibleRecruitmentError | None:
+        """The error that strict callers raise when some frames are not solved, else None.
+
+        Its message names the motion, the infeasible and failed frames, their elevation range and
+        the largest residual; ``frames`` and ``residual_Nm`` list every such frame.
+        """
+        bad = np.flatnonzero(self.status != SOLVED)
+        if bad.size == 0:
+            return None
+        elev = self.motion.elevation_deg()
+        res = self.recruitment.residual_norm_Nm
+        parts = []
+        for label, sel in (
+            ("infeasible", self.status == INFEASIBLE),
+            ("failed (not verified)", (self.status != SOLVED) & (self.status != INFEASIBLE)),
+        ):
+            if sel.any():
+                where = format_frame_ranges(frame_ranges(np.flatnonzero(sel)))
+                parts.append(
+                    f"{int(sel.sum())} {label} ({where},"
+                    f" elevation {elev[sel].min():.0f}-{elev[sel].max():.0f} deg)"
+                )
+        return InfeasibleRecruitmentError(
+            f"motion {self.motion.name!r}: {bad.size} of {self.n_frames} frames not solved,"
+            f" {' and '.join(parts)}: no muscle forces within [F_min, F_max] were found that"
+            " produce the required moment"
+            f" (max residual {res[bad].max():.3g} N m); without strict the best-effort forces are"
+            " returned with their status",
+            frames=[int(k) for k in bad],
+            residual_Nm=[float(res[k]) for k in bad],
+        )
 
     def metadata(self) -> dict[str, Any]:
         """Provenance for files: motion, formulation and every parameter in force."""
