@@ -21,7 +21,7 @@ import numpy as np
 from shoulder_pin import __version__
 from shoulder_pin.analysis import analyze
 from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.fileio import atomic_write_text, write_table_csv
+from shoulder_pin.fileio import atomic_write_text, check_targets, write_table_csv
 from shoulder_pin.literature import PAPER_RESULTS, moment_arm_bands
 from shoulder_pin.moment_arms import moment_arms
 from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion, static_pose
@@ -485,6 +485,19 @@ def _reasons(summary: dict[str, Any]) -> dict[str, str]:
     }
 
 
+FIGURES: tuple[str, ...] = ("moment_arms.png", "forces.png", "kinematics.png")
+"""The figures :func:`reproduce` draws (Fig. 3, Fig. 4, Fig. 2)."""
+
+
+def output_paths(out_dir: str | Path, *, figures: bool = True) -> list[Path]:
+    """Every file :func:`reproduce` writes into ``out_dir``, in the order it writes them."""
+    out = Path(out_dir)
+    paths = [out / f"{name}.csv" for name in MOVEMENTS]
+    if figures:
+        paths += [out / name for name in FIGURES]
+    return [*paths, out / "report.md", out / "summary.json"]
+
+
 def reproduce(
     out_dir: str | Path,
     params: ModelParameters | None = None,
@@ -508,7 +521,13 @@ def reproduce(
 
     Returns:
         The summary (as written to summary.json).
+
+    Raises:
+        OutputExistsError: some outputs exist and ``force`` is false; checked before anything is
+            computed or written (see :func:`output_paths`), so no output is half replaced.
+        OutputError: an output cannot be written (e.g. ``out_dir`` is a file).
     """
+    check_targets(output_paths(out_dir, figures=figures), force=force)
     params = params if params is not None else load_parameters()
     out = Path(out_dir)
     say = progress or (lambda msg: logger.info("%s", msg))
@@ -558,13 +577,13 @@ def reproduce(
             elev,
             W,
             params.muscle_names,
-            out / "moment_arms.png",
+            out / FIGURES[0],
             literature=moment_arm_bands(),
             scapular_ratio=params.scapular_ratio,
             force=force,
         )
-        plot_forces(runs, out / "forces.png", force=force)
-        plot_kinematics(runs, out / "kinematics.png", force=force)
+        plot_forces(runs, out / FIGURES[1], force=force)
+        plot_kinematics(runs, out / FIGURES[2], force=force)
     atomic_write_text(out / "report.md", _report(summary), force=force)
     atomic_write_text(
         out / "summary.json",
