@@ -9,17 +9,55 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from shoulder_pin.errors import ShoulderPinError
+from shoulder_pin.errors import InfeasibleRecruitmentError, ParameterError, ShoulderPinError
 from shoulder_pin.parameters import ModelParameters, load_parameters, parse_override
 
 EXIT_ERROR = 2
 EXIT_STRICT_INFEASIBLE = 3
+
+
+def _int_at_least(lo: int):
+    """An argparse type: an integer >= lo (argparse names the flag in its error)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < lo:
+            raise argparse.ArgumentTypeError(f"{value}: must be an integer >= {lo}")
+        return value
+
+    return parse
+
+
+def _finite_float(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False):
+    """An argparse type: a finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        low_ok = value > lo if lo_open else value >= lo
+        if not (math.isfinite(value) and low_ok and value <= hi):
+            if math.isinf(lo) and math.isinf(hi):
+                want = "a finite number"
+            elif math.isinf(hi):
+                want = f"a finite number {'>' if lo_open else '>='} {lo:g}"
+            else:
+                want = f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+            raise argparse.ArgumentTypeError(f"{text}: must be {want}")
+        return value
+
+    return parse
 
 
 def _parameters(args: argparse.Namespace) -> ModelParameters:
@@ -82,40 +120,60 @@ def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = N
 
 
 def _with_load(params: ModelParameters, args: argparse.Namespace) -> ModelParameters:
-    over = {}
-    if getattr(args, "load_kg", None) is not None:
-        over["load.mass_kg"] = args.load_kg
-    if getattr(args, "load_distance", None) is not None:
-        over["load.distance_m"] = args.load_distance
-    return params.with_overrides(over) if over else params
+    for flag, attr, key in (
+        ("--load-kg", "load_kg", "load.mass_kg"),
+        ("--load-distance", "load_distance", "load.distance_m"),
+    ):
+        value = getattr(args, attr, None)
+        if value is not None:
+            try:
+                params = params.with_overrides({key: value})
+            except ParameterError as exc:
+                raise ParameterError(f"{flag} {value:g}: {exc}") from exc
+    return params
 
 
 def _report_infeasible(summary: dict, label: str, strict: bool) -> int:
-    n_bad = summary["n_infeasible"] + summary["n_failed"]
-    if not n_bad:
+    from shoulder_pin.results import format_frame_ranges
+
+    n_inf, n_failed = summary["n_infeasible"], summary["n_failed"]
+    if not n_inf + n_failed:
         return 0
-    lo, hi = summary.get("infeasible_elevation_range_deg", [float("nan")] * 2)
-    print(
-        f"shoulder-pin: warning: {label}: {summary['n_infeasible']} infeasible frame(s)"
-        f" (elevation {lo:.0f}-{hi:.0f} deg): no forces within 0..F_max produce the required"
-        f" moment; best-effort forces written with status 'infeasible' (max residual"
-        f" {summary['max_residual_Nm']:.3g} N m)",
-        file=sys.stderr,
-    )
+    tail = "; exit code 3 (--strict)" if strict else ""
+    if n_inf:
+        lo, hi = summary["infeasible_elevation_range_deg"]
+        print(
+            f"shoulder-pin: warning: {label}: {n_inf} of {summary['n_frames']} frames infeasible"
+            f" ({format_frame_ranges(summary['infeasible_frames'])}, elevation {lo:.0f}-{hi:.0f}"
+            " deg): no muscle forces within [F_min, F_max] produce the required moment; their"
+            " best-effort forces are written with status 'infeasible' and the moment residual"
+            f" in residual_Nm (max {summary['max_residual_Nm']:.3g} N m){tail}",
+            file=sys.stderr,
+        )
+    if n_failed:
+        print(
+            f"shoulder-pin: warning: {label}: {n_failed} of {summary['n_frames']} frames failed"
+            f" ({format_frame_ranges(summary['failed_frames'])}): the solver's forces could not be"
+            f" verified; written with status 'failed'{tail}",
+            file=sys.stderr,
+        )
     return EXIT_STRICT_INFEASIBLE if strict else 0
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Analyze one movement and write DIR/<motion>.csv (and .sto with --sto)."""
     from shoulder_pin.analysis import analyze
-    from shoulder_pin.fileio import write_sto, write_table_csv
+    from shoulder_pin.fileio import check_targets, write_sto, write_table_csv
 
     params = _with_load(_parameters(args), args)
     motion = resolve_motion(args.motion, args.frames, args)
-    print(f"simulating {motion.name}: {motion.n_frames} frames")
-    res = analyze(motion, params, formulation=args.formulation)
     stem = Path(motion.name).stem if motion.name else "motion"
     out = Path(args.out)
+    check_targets(
+        [out / f"{stem}.csv", *([out / f"{stem}.sto"] if args.sto else [])], force=args.force
+    )
+    print(f"simulating {motion.name}: {motion.n_frames} frames")
+    res = analyze(motion, params, formulation=args.formulation)
     path = write_table_csv(
         out / f"{stem}.csv", res.columns(), metadata=res.metadata(), force=args.force
     )
@@ -133,9 +191,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
         print(f"wrote {sto}")
     s = res.summary()
+    where = ""
+    if s["max_R_on_infeasible_frame"]:
+        solved = s["max_R_bw_pct_solved"]
+        where = " (an infeasible frame; solved frames: " + (
+            f"{solved:.1f} % BW)" if solved is not None else "none)"
+        )
     print(
-        f"max joint reaction {s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg;"
-        f" {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
+        f"max joint reaction {s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg"
+        f"{where}; {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
     )
     return _report_infeasible(s, motion.name, args.strict)
 
@@ -189,13 +253,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_moment_arms(args: argparse.Namespace) -> int:
     """Write moment_arms.csv and moment_arms.png for a scapular-plane abduction sweep."""
-    from shoulder_pin.fileio import write_table_csv
+    from shoulder_pin.fileio import check_targets, write_table_csv
     from shoulder_pin.moment_arms import ROWS, moment_arms
     from shoulder_pin.muscle_paths import muscle_paths
 
     params = _parameters(args)
-    if not 0 < args.step <= 90:
-        raise ShoulderPinError(f"--step {args.step:g}: must be in (0, 90] degrees")
+    try:
+        from shoulder_pin.plots import plot_moment_arms
+    except ImportError:
+        plot_moment_arms = None
+    out = Path(args.out)
+    csv_path, png = out / "moment_arms.csv", out / "moment_arms.png"
+    check_targets([csv_path, *([png] if plot_moment_arms else [])], force=args.force)
     elevation = np.arange(0.0, 180.0 + 1e-9, args.step)
     q = np.zeros((elevation.size, 3))
     q[:, 1] = -np.radians(elevation)
@@ -204,16 +273,11 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
     for r, row in enumerate(ROWS):
         for m, name in enumerate(params.muscle_names):
             cols[f"W_{row}_{name}_mm"] = 1e3 * W[:, r, m]
-    out = Path(args.out)
-    csv_path = out / "moment_arms.csv"
     write_table_csv(csv_path, cols, force=args.force)
     print(f"wrote {csv_path}")
-    try:
-        from shoulder_pin.plots import plot_moment_arms
-    except ImportError:
+    if plot_moment_arms is None:
         print("matplotlib is not installed: no figure (pip install 'shoulder-pin[plots]')")
         return 0
-    png = out / "moment_arms.png"
     plot_moment_arms(elevation, W, params.muscle_names, png, force=args.force)
     print(f"wrote {png}")
     return 0
@@ -235,10 +299,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="run section 3 of the paper: tables, summary.json, report.md, figures",
     )
     p.add_argument("--out", default="results", help="output directory (default: results)")
-    p.add_argument("--frames", type=int, default=400, help="frames per movement (default: 400)")
+    p.add_argument(
+        "--frames", type=_int_at_least(2), default=400, help="frames per movement (default: 400)"
+    )
     p.add_argument(
         "--sensitivity-frames",
-        type=int,
+        type=_int_at_least(2),
         default=150,
         help="frames per movement in the sensitivity study (default: 150)",
     )
@@ -256,10 +322,15 @@ def build_parser() -> argparse.ArgumentParser:
         " or a .mot/.sto/.csv file",
     )
     p.add_argument("--out", default=".", help="output directory (default: .)")
-    p.add_argument("--frames", type=int, default=400, help="frames of a built-in movement")
-    p.add_argument("--load-kg", type=float, default=None, help="mass in the hand [kg]")
     p.add_argument(
-        "--load-distance", type=float, default=None, help="its distance from the joint [m]"
+        "--frames", type=_int_at_least(2), default=400, help="frames of a built-in movement"
+    )
+    p.add_argument("--load-kg", type=_finite_float(0.0), default=None, help="mass in the hand [kg]")
+    p.add_argument(
+        "--load-distance",
+        type=_finite_float(0.0, lo_open=True),
+        default=None,
+        help="its distance from the joint [m]",
     )
     p.add_argument(
         "--formulation",
@@ -285,11 +356,18 @@ def build_parser() -> argparse.ArgumentParser:
         default="savgol",
         help="smoothing and differentiation (default: savgol)",
     )
-    g.add_argument("--window-s", type=float, default=0.25, help="Savitzky-Golay window [s]")
-    g.add_argument("--polyorder", type=int, default=3, help="Savitzky-Golay polynomial order")
+    g.add_argument(
+        "--window-s",
+        type=_finite_float(0.0, lo_open=True),
+        default=0.25,
+        help="Savitzky-Golay window [s]",
+    )
+    g.add_argument(
+        "--polyorder", type=_int_at_least(2), default=3, help="Savitzky-Golay polynomial order"
+    )
     g.add_argument(
         "--plane-offset-deg",
-        type=float,
+        type=_finite_float(),
         default=0.0,
         help="subtracted from elv_angle to give phi [deg] (30: coronal-plane angles)",
     )
@@ -301,7 +379,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="moment arms W over a scapular-plane abduction sweep (CSV + Fig. 3 style PNG)",
     )
     p.add_argument("--out", default=".", help="output directory (default: .)")
-    p.add_argument("--step", type=float, default=1.0, help="elevation step [deg] (default: 1)")
+    p.add_argument(
+        "--step",
+        type=_finite_float(0.0, 90.0, lo_open=True),
+        default=1.0,
+        help="elevation step [deg] in (0, 90] (default: 1)",
+    )
     _add_common(p)
     p.set_defaults(func=cmd_moment_arms)
     return parser
@@ -317,6 +400,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         return int(args.func(args))
+    except InfeasibleRecruitmentError as exc:
+        if args.debug:
+            raise
+        print(f"shoulder-pin: error: {exc}", file=sys.stderr)
+        return EXIT_STRICT_INFEASIBLE
     except ShoulderPinError as exc:
         if args.debug:
             raise
