@@ -190,7 +190,10 @@ def wrap_sphere(
     n = np.where(collinear[..., None], _fallback_normal(uo, fallback_normal), cross / safe)
     alpha_o = np.arccos(r / a)
     alpha_i = np.arccos(r / b)
-    gamma = np.arctan2(np.sum(n * cross, -1), cos_g)  # in [0, pi] for the raw normal
+    # The angle from O to I about the raw normal, in [0, pi]. Not from n . cross: at a collinear
+    # pose the fallback normal is perpendicular to a cross product of rounding size, whose sign
+    # would make an antipodal pose -pi (a straight path through the sphere).
+    gamma = np.arctan2(sin_g, cos_g)
     wrapped = gamma - alpha_o - alpha_i > 0.0
     if continuous_axis is not None and shape and shape[continuous_axis] > 1:
         ax = continuous_axis % len(shape)
@@ -198,7 +201,7 @@ def wrap_sphere(
         flip = np.where(np.sum(n * n_prev, -1) < 0.0, -1.0, 1.0)
         sigma = _keep_side(flip, wrapped, ax)
         n = n * sigma[..., None]
-        gamma = np.mod(np.arctan2(np.sum(n * cross, -1), cos_g), 2.0 * np.pi)
+        gamma = np.where(sigma > 0.0, gamma, 2.0 * np.pi - gamma)  # the long way on a kept side
         wrapped = gamma - alpha_o - alpha_i > 0.0
     arc = np.where(wrapped, gamma - alpha_o - alpha_i, 0.0)
     t_o = r[..., None] * _rotate_in_plane(uo, n, alpha_o)

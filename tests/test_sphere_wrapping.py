@@ -141,3 +141,33 @@ def test_point_inside_its_sphere_is_an_error(which):
     O, I = (inside, outside) if which == "origin" else (outside, inside)
     with pytest.raises(WrappingError, match=f"{which} of muscle SS"):
         wrap_sphere(O, I, np.array([R]), names=("SS",))
+
+
+def test_antipodal_pose_with_rounding_wraps():
+    """O and I on opposite sides of the centre (collinear up to rounding) wrap, never go through.
+
+    The arc angle was taken from the fallback normal dotted with a cross product of rounding
+    size; its sign made gamma = -pi and the path the straight segment through the sphere.
+    """
+    r = 0.03125
+    u = np.array([0.0, 0.21484375, 1.0]) / np.linalg.norm([0.0, 0.21484375, 1.0])
+    w = wrap_sphere(u * r * 1.03125, -u * r * 2.0, r)
+    assert w.wrapped
+    a, b = r * 1.03125, r * 2.0
+    expected = np.sqrt(a * a - r * r) + np.sqrt(b * b - r * r)
+    expected += r * (np.pi - np.arccos(r / a) - np.arccos(r / b))
+    assert w.length == pytest.approx(expected, rel=1e-12)
+
+
+def test_continuous_path_with_origin_and_insertion_in_one_direction_does_not_loop():
+    """O and I in the same direction from the centre: straight, also with continuous_axis.
+
+    With continuous_axis the arc angle was mod(atan2(-0.0, 1), 2 pi): the path looped once
+    around the sphere (0.41 m instead of 0.047 m).
+    """
+    r = 0.04712194337650777
+    u = np.array([0.5, 1.0, 0.875]) / np.linalg.norm([0.5, 1.0, 0.875])
+    O, I = np.tile(u * r * 3.05, (2, 1)), np.tile(u * r * 2.05, (2, 1))
+    w = wrap_sphere(O, I, r, continuous_axis=0)
+    assert not w.wrapped.any()
+    assert w.length == pytest.approx([r, r], rel=1e-12)
