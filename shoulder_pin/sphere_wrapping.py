@@ -115,25 +115,36 @@ def _fallback_normal(u_origin: np.ndarray, preferred: np.ndarray) -> np.ndarray:
     return _unit(np.where(weak, alt, n))
 
 
-def _keep_side(sign_flip: np.ndarray, wrapped: np.ndarray, axis: int) -> np.ndarray:
-    """Sign (+-1) that keeps the plane normal continuous along ``axis`` while the path wraps.
+def _keep_side(
+    sign_flip: np.ndarray, gamma: np.ndarray, alpha_sum: np.ndarray, axis: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signs (+-1) that keep the plane normal continuous along ``axis`` while the path wraps.
 
-    sigma_k = sigma_{k-1} * f_k where frame k-1 was wrapped, else +1 (a straight path has no side
-    to keep); f_k = sign(n_k . n_{k-1}) of the raw normals.
+    sigma_k = sigma_{k-1} * f_k where frame k-1 was wrapped on its kept side, else +1 (a straight
+    path has no side to keep); f_k = sign(n_k . n_{k-1}) of the raw normals. On a kept side
+    sigma = -1 the arc goes the long way, gamma' = 2 pi - gamma, and the frame is wrapped if
+    gamma' > alpha_O + alpha_I: the wrap state is that of the kept side, not of the shortest path
+    (else a path carried past the collinear pose would snap back when the short way unwraps).
+
+    Returns:
+        sigma, the kept-side angle gamma' and the kept-side wrap state, all shaped like gamma.
     """
-    f = np.moveaxis(sign_flip, axis, 0).copy()
-    w = np.moveaxis(wrapped, axis, 0)
-    f[0] = 1.0
-    f[1:][~w[:-1]] = 1.0
-    reset = np.zeros(f.shape, dtype=bool)
-    reset[0] = True
-    reset[1:] = ~w[:-1]
-    neg = np.cumsum(f < 0, axis=0)
-    idx = np.arange(f.shape[0]).reshape((-1,) + (1,) * (f.ndim - 1))
-    start = np.maximum.accumulate(np.where(reset, idx, 0), axis=0)
-    neg_before = np.take_along_axis(np.concatenate([np.zeros_like(neg[:1]), neg], 0), start, 0)
-    sigma = np.where((neg - neg_before) % 2 == 1, -1.0, 1.0)
-    return np.moveaxis(sigma, 0, axis)
+    f = np.moveaxis(sign_flip, axis, 0)
+    g = np.moveaxis(gamma, axis, 0)
+    al = np.moveaxis(np.broadcast_to(alpha_sum, gamma.shape), axis, 0)
+    sigma = np.ones(g.shape)
+    wrapped = np.zeros(g.shape, dtype=bool)
+    for k in range(g.shape[0]):
+        if k:
+            sigma[k] = np.where(wrapped[k - 1], sigma[k - 1] * f[k], 1.0)
+        gk = np.where(sigma[k] > 0.0, g[k], 2.0 * np.pi - g[k])
+        wrapped[k] = gk - al[k] > 0.0
+    kept_gamma = np.where(sigma > 0.0, g, 2.0 * np.pi - g)
+    return (
+        np.moveaxis(sigma, 0, axis),
+        np.moveaxis(kept_gamma, 0, axis),
+        np.moveaxis(wrapped, 0, axis),
+    )
 
 
 def wrap_sphere(
@@ -199,10 +210,8 @@ def wrap_sphere(
         ax = continuous_axis % len(shape)
         n_prev = np.roll(n, 1, axis=ax)
         flip = np.where(np.sum(n * n_prev, -1) < 0.0, -1.0, 1.0)
-        sigma = _keep_side(flip, wrapped, ax)
+        sigma, gamma, wrapped = _keep_side(flip, gamma, alpha_o + alpha_i, ax)
         n = n * sigma[..., None]
-        gamma = np.where(sigma > 0.0, gamma, 2.0 * np.pi - gamma)  # the long way on a kept side
-        wrapped = gamma - alpha_o - alpha_i > 0.0
     arc = np.where(wrapped, gamma - alpha_o - alpha_i, 0.0)
     t_o = r[..., None] * _rotate_in_plane(uo, n, alpha_o)
     t_i = r[..., None] * _rotate_in_plane(ui, n, -alpha_i)

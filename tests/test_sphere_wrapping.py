@@ -171,3 +171,21 @@ def test_continuous_path_with_origin_and_insertion_in_one_direction_does_not_loo
     w = wrap_sphere(O, I, r, continuous_axis=0)
     assert not w.wrapped.any()
     assert w.length == pytest.approx([r, r], rel=1e-12)
+
+
+def test_path_kept_on_the_long_side_does_not_snap_back():
+    """Carried past the collinear pose, the path stays wrapped when the short way unwraps.
+
+    O and I start antipodal and turn apart in one plane: the kept (long) side's arc grows
+    smoothly. The side was reset from the shortest path's wrap state, so when the short way
+    stopped touching the sphere the path jumped to the straight segment (66 mm at once).
+    """
+    r, n = 0.03125, 80
+    s = np.linspace(0.0, 1.0, n)
+    O = 2.05 * r * np.stack([np.cos(-s), np.sin(-s), 0 * s], axis=1)
+    I = 2.05 * r * np.stack([np.cos(np.pi + s), np.sin(np.pi + s), 0 * s], axis=1)
+    w = wrap_sphere(O, I, r, continuous_axis=0)
+    assert w.wrapped.all()
+    step = np.linalg.norm(np.diff(O, axis=0), axis=1) + np.linalg.norm(np.diff(I, axis=0), axis=1)
+    assert np.all(np.abs(np.diff(w.length)) <= step + 1e-12)
+    assert np.all(np.sum(w.normal[1:] * w.normal[:-1], axis=1) > 0.99)
