@@ -62,6 +62,19 @@ def _os_error(path: Path, exc: OSError) -> OutputError:
     return OutputError(f"{path}: cannot write the output file: {reason}{where}")
 
 
+def _check_location(target: Path) -> None:
+    """Refuse a target that is a directory, or below an existing file (mkdir would fail)."""
+    if target.is_dir():
+        raise OutputError(f"{target}: cannot write the output file: it is a directory")
+    parent = target.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        raise OutputError(
+            f"{target}: cannot write the output file: {parent} is a file, not a directory"
+        )
+
+
 def check_targets(paths: Iterable[str | os.PathLike[str]], *, force: bool = False) -> list[Path]:
     """Check, before anything is computed or written, that every output can be written.
 
@@ -81,15 +94,7 @@ def check_targets(paths: Iterable[str | os.PathLike[str]], *, force: bool = Fals
     """
     targets = [Path(p) for p in paths]
     for target in targets:
-        if target.is_dir():
-            raise OutputError(f"{target}: cannot write the output file: it is a directory")
-        parent = target.parent
-        while not parent.exists() and parent != parent.parent:
-            parent = parent.parent
-        if not parent.is_dir():
-            raise OutputError(
-                f"{target}: cannot write the output file: {parent} is a file, not a directory"
-            )
+        _check_location(target)
     existing = [t for t in targets if t.exists()]
     if existing and not force:
         if len(existing) == 1:
@@ -134,8 +139,7 @@ def atomic_writer(
     target = Path(path)
     if target.exists() and not force:
         raise _exists_error(target)
-    if target.is_dir():
-        raise OutputError(f"{target}: cannot write the output file: it is a directory")
+    _check_location(target)
     tmp = target.with_name(f".{target.name}.{secrets.token_hex(6)}.tmp")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
