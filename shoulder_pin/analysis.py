@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_pin.arm_model import ArmModel
+from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.euler import (
     body_acceleration,
     body_velocity,
@@ -62,6 +63,7 @@ def analyze(
     options: RecruitmentOptions | None = None,
     timings: dict[str, float] | None = None,
     wrap_state: WrapState | None = None,
+    strict: bool = False,
 ) -> Results:
     """Muscle forces and joint reaction along a motion.
 
@@ -75,12 +77,23 @@ def analyze(
         timings: if given, filled with the seconds spent in each of :data:`STAGES` (added to).
         wrap_state: the muscle paths' state at the frame before this motion's first one
             (``results.wrap_end_state`` of the previous chunk), to continue a sequence.
+        strict: raise instead of returning when a frame is not solved.
 
     Returns:
-        The results table and its parts.
+        The results table and its parts; frames that are not solved carry their status
+        (``infeasible``: best effort with its residual; ``failed``).
+
+    Raises:
+        ParameterError: an unknown formulation.
+        MotionError: the motion's dynamics are not finite (velocities or accelerations too large);
+            names the frame.
+        WrappingError: a muscle point inside its sphere (names the muscle and frame).
+        InfeasibleRecruitmentError: ``strict`` and some frames are not solved (names them).
     """
     if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}")
+        raise ParameterError(
+            f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}"
+        )
     params = params if params is not None else load_parameters()
     arm = arm if arm is not None else ArmModel(params)
     clock = _Clock(timings)
@@ -90,6 +103,7 @@ def analyze(
     w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
     M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
     Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
+    _check_finite(motion, M, M if Q is None else Q)
     clock.lap("dynamics")
     paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state)
     arms = moment_arms(paths)
@@ -133,7 +147,23 @@ def analyze(
         wrap_end_state=paths.wrap.end_state() if continuous else None,
     )
     clock.lap("reaction")
+    error = results.unsolved_error() if strict else None
+    if error is not None:
+        raise error
     return results
+
+
+def _check_finite(motion: Motion, Q: np.ndarray, M: np.ndarray) -> None:
+    """Finite angles can still give infinite moments (huge velocities): name the first frame."""
+    bad = ~np.all(np.isfinite(Q) & np.isfinite(M), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise MotionError(
+            f"motion {motion.name!r}: the joint moments are not finite at frame {k}"
+            f" (t = {motion.time_s[k]:g} s; |qd| = {np.abs(motion.qd[k]).max():.3g} rad/s,"
+            f" |qdd| = {np.abs(motion.qdd[k]).max():.3g} rad/s^2): velocities or accelerations"
+            " beyond any physical movement"
+        )
 
 
 class _Clock:

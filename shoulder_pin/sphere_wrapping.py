@@ -40,11 +40,11 @@ class WrapState:
 
     Attributes:
         normal: the previous frame's plane normal (after side keeping), shape (..., 3).
-        wrapped_shortest: whether the previous frame's shortest path touched the sphere, (...).
+        wrapped: whether the previous frame's path (on its kept side) touched the sphere, (...).
     """
 
     normal: np.ndarray
-    wrapped_shortest: np.ndarray
+    wrapped: np.ndarray
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -66,8 +66,6 @@ class SphereWrap:
         direction_insertion: unit vector from I along the path (pull on the insertion), (..., 3).
         direction_origin: unit vector from the origin-side contact towards O (the direction of the
             muscle's net force on the bone that carries the sphere), shape (..., 3).
-        wrapped_shortest: where the shortest path (before side keeping) touches the sphere, (...);
-            with ``normal`` it is the state carried into the next chunk (:meth:`end_state`).
     """
 
     origin: np.ndarray
@@ -81,7 +79,6 @@ class SphereWrap:
     arc_angle: np.ndarray
     direction_insertion: np.ndarray
     direction_origin: np.ndarray
-    wrapped_shortest: np.ndarray | None = None
 
     def end_state(self, axis: int = 0) -> WrapState:
         """The state at the last sample along ``axis``, to continue the sequence in another call.
@@ -89,10 +86,9 @@ class SphereWrap:
         Pass it as ``previous`` to :func:`wrap_sphere` on the next chunk of frames: the result
         is then the same as one call on all frames (the side of every path is kept).
         """
-        shortest = self.wrapped if self.wrapped_shortest is None else self.wrapped_shortest
         return WrapState(
             normal=np.take(self.normal, -1, axis=axis % self.length.ndim),
-            wrapped_shortest=np.take(shortest, -1, axis=axis % self.length.ndim),
+            wrapped=np.take(self.wrapped, -1, axis=axis % self.length.ndim),
         )
 
     def moment_at_insertion(self) -> np.ndarray:
@@ -143,25 +139,48 @@ def _fallback_normal(u_origin: np.ndarray, preferred: np.ndarray) -> np.ndarray:
     return _unit(np.where(weak, alt, n))
 
 
-def _keep_side(sign_flip: np.ndarray, wrapped: np.ndarray, axis: int) -> np.ndarray:
-    """Sign (+-1) that keeps the plane normal continuous along ``axis`` while the path wraps.
+def _keep_side(
+    sign_flip: np.ndarray,
+    gamma: np.ndarray,
+    alpha_sum: np.ndarray,
+    axis: int,
+    wrapped_before: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signs (+-1) that keep the plane normal continuous along ``axis`` while the path wraps.
 
-    sigma_k = sigma_{k-1} * f_k where frame k-1 was wrapped, else +1 (a straight path has no side
-    to keep); f_k = sign(n_k . n_{k-1}) of the raw normals.
+    sigma_k = sigma_{k-1} * f_k where frame k-1 was wrapped on its kept side, else +1 (a straight
+    path has no side to keep); f_k = sign(n_k . n_{k-1}) of the raw normals (for k = 0, against
+    the previous chunk's kept normal, used when ``wrapped_before`` is given). On a kept side
+    sigma = -1 the arc goes the long way, gamma' = 2 pi - gamma, and the frame is wrapped if
+    gamma' > alpha_O + alpha_I: the wrap state is that of the kept side, not of the shortest path
+    (else a path carried past the collinear pose would snap back when the short way unwraps).
+    Where no normal flips (the usual case) sigma = 1 everywhere and nothing loops; otherwise one
+    pass over the frames (vectorized over the other axes).
+
+    Returns:
+        sigma, the kept-side angle gamma' and the kept-side wrap state, all shaped like gamma.
     """
-    f = np.moveaxis(sign_flip, axis, 0).copy()
-    w = np.moveaxis(wrapped, axis, 0)
-    f[0] = 1.0
-    f[1:][~w[:-1]] = 1.0
-    reset = np.zeros(f.shape, dtype=bool)
-    reset[0] = True
-    reset[1:] = ~w[:-1]
-    neg = np.cumsum(f < 0, axis=0)
-    idx = np.arange(f.shape[0]).reshape((-1,) + (1,) * (f.ndim - 1))
-    start = np.maximum.accumulate(np.where(reset, idx, 0), axis=0)
-    neg_before = np.take_along_axis(np.concatenate([np.zeros_like(neg[:1]), neg], 0), start, 0)
-    sigma = np.where((neg - neg_before) % 2 == 1, -1.0, 1.0)
-    return np.moveaxis(sigma, 0, axis)
+    f = np.moveaxis(sign_flip, axis, 0)
+    g = np.moveaxis(gamma, axis, 0)
+    al = np.moveaxis(np.broadcast_to(alpha_sum, gamma.shape), axis, 0)
+    first_flip = wrapped_before is not None and bool(np.any(f[0] < 0))
+    if not first_flip and not np.any(f[1:] < 0):
+        return np.ones(gamma.shape), gamma, gamma - np.broadcast_to(alpha_sum, gamma.shape) > 0.0
+    sigma = np.ones(g.shape)
+    wrapped = np.zeros(g.shape, dtype=bool)
+    for k in range(g.shape[0]):
+        if k:
+            sigma[k] = np.where(wrapped[k - 1], sigma[k - 1] * f[k], 1.0)
+        elif wrapped_before is not None:
+            sigma[0] = np.where(wrapped_before, f[0], 1.0)
+        gk = np.where(sigma[k] > 0.0, g[k], 2.0 * np.pi - g[k])
+        wrapped[k] = gk - al[k] > 0.0
+    kept_gamma = np.where(sigma > 0.0, g, 2.0 * np.pi - g)
+    return (
+        np.moveaxis(sigma, 0, axis),
+        np.moveaxis(kept_gamma, 0, axis),
+        np.moveaxis(wrapped, 0, axis),
+    )
 
 
 def wrap_sphere(
@@ -221,27 +240,32 @@ def wrap_sphere(
     n = np.where(collinear[..., None], _fallback_normal(uo, fallback_normal), cross / safe)
     alpha_o = np.arccos(r / a)
     alpha_i = np.arccos(r / b)
-    gamma = np.arctan2(np.sum(n * cross, -1), cos_g)  # in [0, pi] for the raw normal
+    # The angle from O to I about the raw normal, in [0, pi]. Not from n . cross: at a collinear
+    # pose the fallback normal is perpendicular to a cross product of rounding size, whose sign
+    # would make an antipodal pose -pi (a straight path through the sphere).
+    gamma = np.arctan2(sin_g, cos_g)
     wrapped = gamma - alpha_o - alpha_i > 0.0
-    shortest = wrapped
     if (
         continuous_axis is not None
         and shape
         and (shape[continuous_axis] > 1 or previous is not None)
     ):
         ax = continuous_axis % len(shape)
-        n_seq, w_seq = n, wrapped
-        if previous is not None:  # prepend the previous frame (its normal already side-kept)
-            n_seq = np.concatenate([np.expand_dims(previous.normal, ax), n], axis=ax)
-            w_seq = np.concatenate([np.expand_dims(previous.wrapped_shortest, ax), w_seq], ax)
-        n_prev = np.roll(n_seq, 1, axis=ax)
-        flip = np.where(np.sum(n_seq * n_prev, -1) < 0.0, -1.0, 1.0)
-        sigma = _keep_side(flip, w_seq, ax)
-        if previous is not None:
-            sigma = np.take(sigma, np.arange(1, sigma.shape[ax]), axis=ax)
+        if previous is not None:  # the frame before: its normal is already side-kept
+            n_before = np.concatenate(
+                [np.expand_dims(previous.normal, ax), np.delete(n, -1, axis=ax)], axis=ax
+            )
+        else:
+            n_before = np.roll(n, 1, axis=ax)
+        flip = np.where(np.sum(n * n_before, -1) < 0.0, -1.0, 1.0)
+        sigma, gamma, wrapped = _keep_side(
+            flip,
+            gamma,
+            alpha_o + alpha_i,
+            ax,
+            None if previous is None else previous.wrapped,
+        )
         n = n * sigma[..., None]
-        gamma = np.mod(np.arctan2(np.sum(n * cross, -1), cos_g), 2.0 * np.pi)
-        wrapped = gamma - alpha_o - alpha_i > 0.0
     arc = np.where(wrapped, gamma - alpha_o - alpha_i, 0.0)
     t_o = r[..., None] * _rotate_in_plane(uo, n, alpha_o)
     t_i = r[..., None] * _rotate_in_plane(ui, n, -alpha_i)
@@ -266,5 +290,4 @@ def wrap_sphere(
         arc_angle=arc,
         direction_insertion=d_ins,
         direction_origin=d_org,
-        wrapped_shortest=shortest,
     )

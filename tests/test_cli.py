@@ -68,7 +68,7 @@ def test_simulate_heavy_load_warns_and_strict_fails(tmp_path, capsys):
     ]
     assert main(args) == 0
     err = capsys.readouterr().err
-    assert "infeasible frame(s)" in err
+    assert "frames infeasible" in err and "elevation" in err
     cols, _ = read_table_csv(tmp_path / "slow-abduction.csv")
     assert "infeasible" in set(cols["status"])
     assert main([*args, "--force", "--strict"]) == 3
