@@ -48,9 +48,18 @@ FAILED = "failed"
 STATUSES: tuple[str, ...] = (SOLVED, INFEASIBLE, FAILED)
 """Per-frame status: verified optimum; no bounded solution (best effort); not verified."""
 
-METHODS: tuple[str, ...] = ("pseudo-inverse", "qp", "best-effort", "none", "active-set")
+METHODS: tuple[str, ...] = (
+    "pseudo-inverse",
+    "qp",
+    "best-effort",
+    "none",
+    "active-set",
+    "exhaustive",
+)
 """How a frame's F was obtained: F0 within bounds; null-space QP (PIQP + polish); infeasible;
-not verified; dual Newton alone (``solver="active-set"``), verified like the polish."""
+not verified; dual Newton alone (``solver="active-set"``), verified like the polish; exhaustive
+face search with an LP certificate of the KKT conditions (degenerate frames; see
+:func:`exhaustive_qp`)."""
 
 SOLVERS: tuple[str, ...] = ("piqp", "active-set")
 """``piqp`` (default): PIQP on every frame whose F0 violates a bound, then the exact polish.
@@ -642,6 +651,79 @@ def recruit(
     )
 
 
+def exhaustive_qp(
+    A: np.ndarray, b: np.ndarray, e: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: np.ndarray
+) -> np.ndarray:
+    """Min F^T E F s.t. A F = b, lo <= F <= hi by enumerating every face of the box (exact, slow).
+
+    Each force is free, at its lower or at its upper bound (3^m faces); on a face the minimizer
+    is the E-weighted minimum-norm solution of the face's equations; the optimum is the cheapest
+    feasible face minimizer. Used only for the rare degenerate frames where the dual polish does
+    not converge (a feasible set reduced to a vertex, muscles sharing one moment arm).
+
+    Args:
+        A: (n, 3, m); b: (n, 3); e, lo, hi: (m,); tol: feasibility tolerance per frame (n,) [N m].
+
+    Returns:
+        F, shape (n, m) [N]; NaN rows where no face is feasible.
+    """
+    n, _, m = A.shape
+    s_inv = 1.0 / np.sqrt(e)
+    best = np.full(n, np.inf)
+    F_best = np.full((n, m), np.nan)
+    bound_tol = 1e-9 * (1.0 + np.abs(hi))
+    for code in range(3**m):
+        state = np.array([(code // 3**i) % 3 for i in range(m)])  # 0 free, 1 lower, 2 upper
+        free = state == 0
+        fixed = np.where(state == 1, lo, np.where(state == 2, hi, 0.0))
+        F = np.broadcast_to(fixed, (n, m)).copy()
+        if free.any():
+            Af = A[:, :, free] * s_inv[free]
+            rhs = b - A @ fixed
+            F[:, free] = np.einsum("nij,nj->ni", np.linalg.pinv(Af, rcond=1e-12), rhs) * s_inv[free]
+        res = np.max(np.abs(np.einsum("nim,nm->ni", A, F) - b), axis=1)
+        ok = (res <= tol) & np.all((F >= lo - bound_tol) & (F <= hi + bound_tol), axis=1)
+        cost = np.sum(e * F * F, axis=1)
+        better = ok & (cost < best)
+        best[better] = cost[better]
+        F_best[better] = np.clip(F[better], lo, hi)
+    return F_best
+
+
+def kkt_certificate(
+    A: np.ndarray, e: np.ndarray, lo: np.ndarray, hi: np.ndarray, F: np.ndarray
+) -> np.ndarray | None:
+    """Multipliers lambda proving a feasible F optimal, by a small LP (HiGHS), or None.
+
+    Stationarity 2 E F - A^T lambda = nu with nu = 0 on free forces, nu >= 0 at a lower and
+    nu <= 0 at an upper bound, each to 1e-9 of the gradient's size. For linear constraints such
+    multipliers exist at every optimum, even where they are not unique or the dual polish does
+    not converge.
+
+    Args:
+        A: (3, m); e, lo, hi: (m,); F: (m,) a feasible force vector [N].
+    """
+    from scipy.optimize import linprog
+
+    g = 2.0 * e * F
+    tol = 1e-9 * (1.0 + np.abs(g).max())
+    bound_tol = 1e-9 * (1.0 + np.abs(hi))
+    at_lo = F <= lo + bound_tol
+    at_hi = (F >= hi - bound_tol) & ~at_lo
+    free = ~at_lo & ~at_hi
+    At = A.T  # rows: muscles; (A^T lambda)_i - g_i
+    rows = [At[free], -At[free], At[at_lo], -At[at_hi]]
+    rhs = [g[free] + tol, -g[free] + tol, g[at_lo] + tol, -g[at_hi] + tol]
+    res = linprog(
+        np.zeros(A.shape[0]),
+        A_ub=np.concatenate(rows),
+        b_ub=np.concatenate(rhs),
+        bounds=[(None, None)] * A.shape[0],
+        method="highs",
+    )
+    return np.asarray(res.x) if res.status == 0 else None
+
+
 def _resolve_unsolved(A, b, e, lo, hi, tol, rest, F, lam, status, method):
     """Least violation, feasibility and the least-cost force of the frames ``rest`` (in place).
 
@@ -689,6 +771,19 @@ def _resolve_unsolved(A, b, e, lo, hi, tol, rest, F, lam, status, method):
     method[rest[sol]] = "qp"
     lam[rest[sol]] = lam_dn[sol]
     fail = feasible & ~conv
+    if fail.any():  # degenerate faces: exhaustive search, then a KKT certificate by LP
+        idx = np.flatnonzero(fail)
+        F_ex = exhaustive_qp(Ar[idx], br[idx], e, lo, hi, tol[rest][idx])
+        for j, k in enumerate(idx):
+            if not np.all(np.isfinite(F_ex[j])):
+                continue
+            lam_k = kkt_certificate(Ar[k], e, lo, hi, F_ex[j])
+            if lam_k is not None:
+                F[rest[k]] = F_ex[j]
+                lam[rest[k]] = lam_k
+                fail[k] = False
+                status[rest[k]] = SOLVED
+                method[rest[k]] = "exhaustive"
     status[rest[fail]] = FAILED
     method[rest[fail]] = "none"
     status[rest[~feasible]] = INFEASIBLE

@@ -17,7 +17,6 @@ the angle between O and I seen from the centre):
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import brute_force_qp
@@ -182,8 +181,7 @@ def test_random_feasible_recruitment_is_solved_and_optimal(seed, p_lo, p_hi, sha
     Active lower and upper bounds in random proportions on two muscles per frame (four stay
     strictly inside their bounds, so the feasible set is not a single vertex: see
     test_single_point_feasible_set_is_solved), optionally three muscles sharing one moment arm
-    (the deltoids' shared insertion: degenerate multipliers; there a frame may honestly be
-    'failed', the same limitation), E from each weighting.
+    (the deltoids' shared insertion: degenerate multipliers), E from each weighting.
     """
     rng = np.random.default_rng(seed)
     n, m = 12, 6
@@ -205,20 +203,12 @@ def test_random_feasible_recruitment_is_solved_and_optimal(seed, p_lo, p_hi, sha
     F_ref, feasible = brute_force_qp(A, b, e, lo, hi)
     assert feasible.all()
     solved = rec.status == SOLVED
-    if shared:  # degenerate: a frame may be 'failed' (not verified), never 'infeasible'
-        assert np.all(solved | (rec.status == "failed"))
-    else:
-        assert solved.all()
+    assert solved.all()  # degenerate ones too: exhaustive search + LP certificate
     assert np.all(np.isfinite(rec.F))
     assert np.max(np.abs(rec.F[solved] - F_ref[solved]), initial=0.0) <= 1e-6 * hi.max()
     assert np.max(np.abs(rec.residual[solved]), initial=0.0) <= 1e-6
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known limitation: where the feasible set is a single vertex the dual polish does not"
-    " converge and the frame is reported 'failed' although F is the optimum",
-)
 def test_single_point_feasible_set_is_solved():
     """A feasible set reduced to one point (3 forces at bounds, 3 free): reported solved."""
     rng = np.random.default_rng(1)
