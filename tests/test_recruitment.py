@@ -188,3 +188,23 @@ def test_degenerate_frames_are_exact(params):
     F_ref, ok = brute_force_qp(A[deg], b[deg], e_, lo, hi)
     assert ok.all()
     assert np.max(np.abs(res.F[deg] - F_ref)) < 1e-6
+
+
+def test_least_violation_matches_bounded_least_squares():
+    """The closed-form least moment violation equals SciPy's BVLS residual where it is verified."""
+    from scipy.optimize import lsq_linear
+
+    from shoulder_pin.recruitment import least_violation
+
+    rng = np.random.default_rng(21)
+    n, m = 60, 6
+    A = rng.normal(scale=0.02, size=(n, 3, m))
+    lo, hi = np.zeros(m), rng.uniform(100, 600, m)
+    b = rng.normal(scale=40.0, size=(n, 3))  # mostly out of reach
+    F, _, verified = least_violation(A, b, lo, hi)
+    assert verified.sum() >= n // 2
+    for k in np.flatnonzero(verified):
+        ref = lsq_linear(A[k], b[k], bounds=(lo, hi), method="bvls", tol=1e-14)
+        ours = np.linalg.norm(A[k] @ F[k] - b[k])
+        assert ours == pytest.approx(np.linalg.norm(ref.fun), rel=1e-9, abs=1e-12)
+        assert np.all(F[k] >= lo - 1e-12) and np.all(F[k] <= hi + 1e-9)
