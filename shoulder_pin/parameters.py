@@ -363,6 +363,8 @@ def _ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) 
         )
     value = _number(raw, section, key)
     if not lo <= value <= hi:
+        if unit == "-":  # a pure number: no unit to check
+            raise ParameterError(f"{name} = {value:g}: out of the range [{lo:g}, {hi:g}]")
         raise ParameterError(
             f"{name} = {value:g} {unit}: out of the plausible range [{lo:g}, {hi:g}] {unit}"
             " (check the unit)"
