@@ -230,7 +230,7 @@ BAD_OVERRIDES = [
     ),
     pytest.param(
         "rhythm.scapular_ratio=1.5",
-        r"rhythm\.scapular_ratio = 1\.5 -: out of the plausible range \[0, 0\.95\]",
+        r"rhythm\.scapular_ratio = 1\.5: out of the range \[0, 0\.95\]",
         id="out-of-range",
     ),
     pytest.param("arm=3", r"\[arm\] must be a table of keys, got 3", id="section-replaced"),
