@@ -94,6 +94,12 @@ def analyze(
         raise ParameterError(
             f"formulation {formulation!r}: must be one of {', '.join(FORMULATIONS)}"
         )
+    if not isinstance(motion, Motion):
+        raise MotionError(f"motion must be a Motion, not {type(motion).__name__}")
+    if params is not None and not isinstance(params, ModelParameters):
+        raise ParameterError(
+            f"params must be ModelParameters (see load_parameters), not {type(params).__name__}"
+        )
     params = params if params is not None else load_parameters()
     arm = arm if arm is not None else ArmModel(params)
     clock = _Clock(timings)

@@ -85,6 +85,19 @@ def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = N
     from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion
 
     if text in BUILTIN_MOTIONS:
+        given = [
+            flag
+            for flag, attr in (
+                ("--columns", "columns"),
+                ("--degrees", "degrees"),
+                ("--radians", "radians"),
+            )
+            if args is not None and getattr(args, attr, None)
+        ]
+        if given:
+            raise MotionError(
+                f"{', '.join(given)} applies to motion files, not to the built-in movement {text!r}"
+            )
         return builtin_motion(text, n_frames)
     path = Path(text)
     if path.suffix.lower() in (".mot", ".sto", ".csv") or path.exists():

@@ -846,3 +846,28 @@ def test_atomic_writer_under_a_file_is_an_output_error(tmp_path: Path) -> None:
     with pytest.raises(OutputError, match="it is a directory"):
         write_table_csv(tmp_path, {"x": [1.0]}, force=True)
     assert issubclass(OutputExistsError, OutputError) and issubclass(OutputError, OSError)
+
+
+def test_motion_file_flags_on_a_builtin_movement_are_an_error(tmp_path, capsys):
+    """--columns/--degrees with a built-in movement exit 2 naming the flag (not ignored)."""
+    from shoulder_pin.cli import main
+
+    code = main(["simulate", "slow-abduction", "--degrees", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "--degrees applies to motion files" in err
+
+
+@pytest.mark.parametrize(
+    ("motion", "params", "error", "match"),
+    [
+        ("slow-abduction", None, "MotionError", "motion must be a Motion, not str"),
+        (None, "params.toml", "ParameterError", "params must be ModelParameters"),
+    ],
+)
+def test_analyze_rejects_wrong_types(motion, params, error, match):
+    """analyze() given a name or a path where an object belongs says what it needs."""
+    import shoulder_pin as sp
+
+    m = sp.builtin_motion("slow-abduction", 5) if motion is None else motion
+    with pytest.raises(getattr(sp, error), match=match):
+        sp.analyze(m, params)
