@@ -15,7 +15,7 @@ import csv
 import logging
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -246,12 +246,14 @@ def analyze_to_csv(
     *,
     chunk_frames: int = 10_000,
     force: bool = False,
+    progress: Callable[[int, int], None] | None = None,
     **kwargs,
 ) -> dict[str, int]:
     """Stream the results table of :meth:`Results.columns` to a CSV file, chunk by chunk.
 
-    Written atomically (the file appears complete or not at all); floats as ``repr``. Other
-    keyword arguments go to :func:`analyze_chunks`.
+    Written atomically (the file appears complete or not at all); floats as ``repr``.
+    ``progress(done, total)`` is called after each chunk (frames). Other keyword arguments go to
+    :func:`analyze_chunks`.
 
     Returns:
         Counts: frames, and frames per status.
@@ -273,4 +275,6 @@ def analyze_to_csv(
             counts["n_frames"] += res.n_frames
             for st in np.unique(res.status):
                 counts[f"n_{st}"] = counts.get(f"n_{st}", 0) + int(np.sum(res.status == st))
+            if progress is not None:
+                progress(counts["n_frames"], motion.n_frames)
     return counts

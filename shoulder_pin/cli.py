@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shoulder_pin import __version__
 from shoulder_pin.errors import InfeasibleRecruitmentError, ParameterError, ShoulderPinError
 from shoulder_pin.parameters import ModelParameters, load_parameters, parse_override
 
@@ -187,6 +188,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         [out / f"{stem}.csv", *([out / f"{stem}.sto"] if args.sto else [])], force=args.force
     )
     print(f"simulating {motion.name}: {motion.n_frames} frames")
+    if args.chunk_frames:
+        return _simulate_streamed(args, motion, params, out / f"{stem}.csv")
     res = analyze(motion, params, formulation=args.formulation)
     path = write_table_csv(
         out / f"{stem}.csv", res.columns(), metadata=res.metadata(), force=args.force
@@ -216,6 +219,40 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         f"{where}; {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
     )
     return _report_infeasible(s, motion.name, args.strict)
+
+
+def _simulate_streamed(args: argparse.Namespace, motion, params, path: Path) -> int:
+    """Simulate --chunk-frames: stream the table to disk chunk by chunk (memory bounded)."""
+    from shoulder_pin.analysis import analyze_to_csv
+
+    if args.sto:
+        raise ShoulderPinError(
+            "--sto cannot be combined with --chunk-frames (the .sto needs all frames)"
+        )
+
+    def progress(done: int, total: int) -> None:
+        print(f"  {done} of {total} frames", flush=True)
+
+    counts = analyze_to_csv(
+        motion,
+        path,
+        params,
+        chunk_frames=args.chunk_frames,
+        force=args.force,
+        progress=progress,
+        formulation=args.formulation,
+    )
+    print(f"wrote {path}")
+    n_bad = counts["n_frames"] - counts.get("n_solved", 0)
+    print(f"{counts.get('n_solved', 0)} solved, {n_bad} not solved of {counts['n_frames']} frames")
+    if n_bad:
+        print(
+            f"shoulder-pin: warning: {motion.name}: {n_bad} of {counts['n_frames']} frames not"
+            " solved (status column: infeasible frames carry best-effort forces and residual_Nm)",
+            file=sys.stderr,
+        )
+        return EXIT_STRICT_INFEASIBLE if args.strict else 0
+    return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -357,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Shoulder model of Terrier et al. (2010): muscle forces and glenohumeral"
         " reaction by pseudo-inverse and null-space optimization (Pinocchio + PIQP).",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -406,6 +444,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="constraint solved: body-frame B F = M (default) or the paper's W F = Q",
     )
     p.add_argument("--sto", action="store_true", help="also write an OpenSim .sto of the results")
+    p.add_argument(
+        "--chunk-frames",
+        type=_int_at_least(1),
+        default=None,
+        metavar="N",
+        help="stream the CSV to disk N frames at a time (long recordings; memory bounded)",
+    )
     p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
     g = p.add_argument_group("motion files")
     g.add_argument(

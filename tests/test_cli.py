@@ -117,3 +117,27 @@ def test_bad_parameter_override_is_one_line(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err
     assert "muscles.SS.pcsa_cm2" in err and "Traceback" not in err
+
+
+def test_streamed_simulation_equals_the_single_run(tmp_path, capsys):
+    """Simulate --chunk-frames streams the same table as one run, with progress lines."""
+    one, streamed = tmp_path / "one", tmp_path / "streamed"
+    base = ["simulate", "slow-abduction-rotation", "--frames", "120"]
+    assert main([*base, "--out", str(one)]) == 0
+    assert main([*base, "--out", str(streamed), "--chunk-frames", "50"]) == 0
+    assert "of 120 frames" in capsys.readouterr().out
+    a, _ = read_table_csv(one / "slow-abduction-rotation.csv")
+    b, _ = read_table_csv(streamed / "slow-abduction-rotation.csv")
+    assert list(a) == list(b)
+    for name in a:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def test_version_flag(capsys):
+    """--version prints the package version."""
+    import shoulder_pin
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert shoulder_pin.__version__ in capsys.readouterr().out
