@@ -380,11 +380,7 @@ def _facet_candidates(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarr
         g12 = np.sum(vi * vj, -1)
         g22 = np.sum(vj * vj, -1)
         r1, r2 = np.sum(vi * c, -1), np.sum(vj * c, -1)
-        det = g11 * g22 - g12 * g12
-        ok = det > 1e-12 * g11 * g22
-        inv = 1.0 / np.where(ok, det, 1.0)
-        xi = (g22 * r1 - g12 * r2) * inv
-        xj = (g11 * r2 - g12 * r1) * inv
+        xi, xj, ok = _solve_gram_2x2(g11, g12, g22, r1, r2)
         li, hi_i, lj, hj = lo[pairs[:, 0]], hi[pairs[:, 0]], lo[pairs[:, 1]], hi[pairs[:, 1]]
         ti, tj = 1e-9 * span[pairs[:, 0]], 1e-9 * span[pairs[:, 1]]
         ok &= (xi >= li - ti) & (xi <= hi_i + ti) & (xj >= lj - tj) & (xj <= hj + tj)
@@ -398,6 +394,20 @@ def _facet_candidates(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarr
         best_obj = np.where(better, o, best_obj)
         best_F[better] = F[better, k[better]]
     return best_F
+
+
+def _solve_gram_2x2(
+    g11: np.ndarray, g12: np.ndarray, g22: np.ndarray, r1: np.ndarray, r2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Solve [[g11, g12], [g12, g22]] x = r (a 2x2 Gram system) elementwise.
+
+    Returns:
+        x1, x2 and ok, where ok is False for (nearly) singular systems (x is then meaningless).
+    """
+    det = g11 * g22 - g12 * g12
+    ok = det > 1e-12 * g11 * g22
+    inv = 1.0 / np.where(ok, det, 1.0)
+    return (g22 * r1 - g12 * r2) * inv, (g11 * r2 - g12 * r1) * inv, ok
 
 
 def _enumerated_candidates(
@@ -431,17 +441,10 @@ def _enumerated_candidates(
                     ok = g11 > 0.0
                     x = (rhs[..., 0] / np.where(ok, g11, 1.0))[..., None]
                 else:
-                    g11, g12, g22 = G[..., 0, 0], G[..., 0, 1], G[..., 1, 1]
-                    det = g11 * g22 - g12 * g12
-                    ok = det > 1e-12 * g11 * g22
-                    inv = 1.0 / np.where(ok, det, 1.0)
-                    x = np.stack(
-                        [
-                            (g22 * rhs[..., 0] - g12 * rhs[..., 1]) * inv,
-                            (g11 * rhs[..., 1] - g12 * rhs[..., 0]) * inv,
-                        ],
-                        -1,
+                    x1, x2, ok = _solve_gram_2x2(
+                        G[..., 0, 0], G[..., 0, 1], G[..., 1, 1], rhs[..., 0], rhs[..., 1]
                     )
+                    x = np.stack([x1, x2], -1)
                 lo_s, hi_s, tb = lo[free], hi[free], 1e-9 * span[free]
                 ok &= np.all((x >= lo_s - tb) & (x <= hi_s + tb), axis=-1)
                 np.put_along_axis(F, np.broadcast_to(free, x.shape), np.clip(x, lo_s, hi_s), axis=2)
