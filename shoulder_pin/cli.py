@@ -19,9 +19,11 @@ import numpy as np
 
 from shoulder_pin import __version__
 from shoulder_pin.errors import InfeasibleRecruitmentError, ParameterError, ShoulderPinError
+from shoulder_pin.motions import BUILTIN_MOTIONS
 from shoulder_pin.parameters import ModelParameters, load_parameters, parse_override
 
 EXIT_ERROR = 2
+MOTION_CHOICES = ", ".join(BUILTIN_MOTIONS) + ","
 EXIT_STRICT_INFEASIBLE = 3
 
 
@@ -423,8 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "motion",
-        help="slow-abduction, slow-abduction-rotation, fast-abduction, invivo-abduction,"
-        " or a .mot/.sto/.csv file",
+        help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file",
     )
     p.add_argument("--out", default=".", help="output directory (default: .)")
     p.add_argument(
@@ -513,8 +514,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "motion",
         metavar="MOTION",
-        help="slow-abduction, slow-abduction-rotation, fast-abduction, invivo-abduction,"
-        " or a .mot/.sto/.csv file (default reading options)",
+        help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file (default reading options)",
     )
     p.add_argument("--html", default=None, metavar="FILE", help="write a static page and exit")
     p.add_argument(

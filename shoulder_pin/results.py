@@ -121,16 +121,8 @@ class Results:
     def columns(self) -> dict[str, np.ndarray]:
         """The results table as ordered columns (the CSV schema), SI units with degrees labelled."""
         names = self.params.muscle_names
-        cols: dict[str, np.ndarray] = {
-            "time_s": self.motion.time_s,
-            "phi_rad": self.motion.q[:, 0],
-            "theta_rad": self.motion.q[:, 1],
-            "psi_rad": self.motion.q[:, 2],
-            "elevation_deg": self.motion.elevation_deg(),
-            "Q_phi_Nm": self.Q[:, 0],
-            "Q_theta_Nm": self.Q[:, 1],
-            "Q_psi_Nm": self.Q[:, 2],
-        }
+        base = (self.motion.time_s, *self.motion.q.T, self.motion.elevation_deg(), *self.Q.T)
+        cols: dict[str, np.ndarray] = dict(zip(BASE_COLUMNS, base, strict=True))
         for r, row in enumerate(ROWS):
             for m, name in enumerate(names):
                 cols[f"W_{row}_{name}_mm"] = 1e3 * self.W[:, r, m]
