@@ -121,6 +121,8 @@ def sensitivity(
 ) -> list[dict[str, Any]]:
     """Headline numbers for each value of each ambiguous choice (one choice changed at a time)."""
     rows = []
+    base = params.summary()
+    base_row: dict[str, Any] | None = None  # the defaults recur in every group: compute once
     for label, key, values in SENSITIVITY:
         for value in values:
             if key == "arm.inertia_swap":
@@ -140,7 +142,13 @@ def sensitivity(
             if progress:
                 progress(f"sensitivity: {label} = {shown}")
             row = {"choice": label, "key": key, "value": shown, "default": bool(is_default)}
-            row.update(_headline(params.with_overrides(over), n_frames))
+            variant = params.with_overrides(over)
+            if variant.summary() == base:
+                if base_row is None:
+                    base_row = _headline(variant, n_frames)
+                row.update(base_row)
+            else:
+                row.update(_headline(variant, n_frames))
             rows.append(row)
     return rows
 
