@@ -109,7 +109,7 @@ def analyze(
     w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
     M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
     Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
-    _check_finite(motion, M, M if Q is None else Q)
+    _check_finite(motion, M if Q is None else np.concatenate([M, Q], axis=1))
     clock.lap("dynamics")
     paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state)
     arms = moment_arms(paths)
@@ -159,9 +159,12 @@ def analyze(
     return results
 
 
-def _check_finite(motion: Motion, Q: np.ndarray, M: np.ndarray) -> None:
-    """Finite angles can still give infinite moments (huge velocities): name the first frame."""
-    bad = ~np.all(np.isfinite(Q) & np.isfinite(M), axis=1)
+def _check_finite(motion: Motion, moments: np.ndarray) -> None:
+    """Finite angles can still give infinite moments (huge velocities): name the first frame.
+
+    ``moments`` has a row per frame (M, and Q where RNEA computed it; Q = P M is finite with M).
+    """
+    bad = ~np.all(np.isfinite(moments), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
         raise MotionError(
