@@ -1,4 +1,4 @@
-"""Benchmark of the batched pipeline against the per-frame reference (see shoulder_pin.benchmark).
+"""Benchmark: the batched pipeline against the per-frame reference (shoulder_pin.bench.benchmark).
 
 Run: ``python benchmarks/bench_pipeline.py [--frames 20000] [--naive-frames N] [--solver piqp]``.
 The last line printed is ``frames_per_s=<batched> ratio=<batched/naive>``.
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from shoulder_pin.benchmark import run_benchmark
+from shoulder_pin.bench.benchmark import run_benchmark
 
 
 def main() -> None:

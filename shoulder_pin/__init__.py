@@ -1,7 +1,5 @@
 """shoulder_pin: the glenohumeral model of Terrier et al. (2010) on Pinocchio and PIQP."""
 
-from shoulder_pin.analysis import analyze
-from shoulder_pin.arm_model import ArmModel
 from shoulder_pin.errors import (
     InfeasibleRecruitmentError,
     ModelFileError,
@@ -13,13 +11,15 @@ from shoulder_pin.errors import (
     ShoulderPinError,
     WrappingError,
 )
-from shoulder_pin.moment_arms import MomentArms, moment_arms
-from shoulder_pin.motions import Motion, builtin_motion, static_pose
-from shoulder_pin.muscle_paths import MusclePaths, muscle_paths
-from shoulder_pin.parameters import ModelParameters, MuscleParameters, load_parameters
-from shoulder_pin.recruitment import Recruitment, recruit
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.moment_arms import MomentArms, moment_arms
+from shoulder_pin.model.motion import Motion, builtin_motion, static_pose
+from shoulder_pin.model.muscle_paths import MusclePaths, muscle_paths
+from shoulder_pin.model.parameters import ModelParameters, MuscleParameters, load_parameters
+from shoulder_pin.model.wrapping import SphereWrap, wrap_sphere
+from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
-from shoulder_pin.sphere_wrapping import SphereWrap, wrap_sphere
+from shoulder_pin.solve.recruitment import Recruitment, recruit
 
 __version__ = "0.1.0"
 

@@ -19,8 +19,8 @@ import numpy as np
 
 from shoulder_pin import __version__
 from shoulder_pin.errors import InfeasibleRecruitmentError, ParameterError, ShoulderPinError
-from shoulder_pin.motions import BUILTIN_MOTIONS
-from shoulder_pin.parameters import ModelParameters, load_parameters, parse_override
+from shoulder_pin.model.motion import BUILTIN_MOTIONS
+from shoulder_pin.model.parameters import ModelParameters, load_parameters, parse_override
 
 EXIT_ERROR = 2
 MOTION_CHOICES = ", ".join(BUILTIN_MOTIONS) + ","
@@ -85,7 +85,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
 def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = None):
     """A built-in movement by name, or a recorded motion file (.mot, .sto, .csv) by path."""
     from shoulder_pin.errors import MotionError
-    from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion
+    from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion
 
     if text in BUILTIN_MOTIONS:
         given = [
@@ -104,7 +104,7 @@ def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = N
         return builtin_motion(text, n_frames)
     path = Path(text)
     if path.suffix.lower() in (".mot", ".sto", ".csv") or path.exists():
-        from shoulder_pin.motion_files import SmoothingOptions, read_motion_file
+        from shoulder_pin.io.motion_files import SmoothingOptions, read_motion_file
 
         columns = degrees = None
         smoothing = None
@@ -179,8 +179,8 @@ def _report_infeasible(summary: dict, label: str, strict: bool) -> int:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Analyze one movement and write DIR/<motion>.csv (and .sto with --sto)."""
-    from shoulder_pin.analysis import analyze
-    from shoulder_pin.fileio import check_targets, write_sto, write_table_csv
+    from shoulder_pin.io.fileio import check_targets, write_sto, write_table_csv
+    from shoulder_pin.pipeline import analyze
 
     params = _with_load(_parameters(args), args)
     motion = resolve_motion(args.motion, args.frames, args)
@@ -225,7 +225,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _simulate_streamed(args: argparse.Namespace, motion, params, path: Path) -> int:
     """Simulate --chunk-frames: stream the table to disk chunk by chunk (memory bounded)."""
-    from shoulder_pin.analysis import analyze_to_csv
+    from shoulder_pin.pipeline import analyze_to_csv
 
     if args.sto:
         raise ShoulderPinError(
@@ -259,7 +259,7 @@ def _simulate_streamed(args: argparse.Namespace, motion, params, path: Path) -> 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """Run section 3 of the paper: tables, summary.json, report.md and figures in DIR."""
-    from shoulder_pin.reproduction import reproduce
+    from shoulder_pin.paper.reproduction import reproduce
 
     params = _parameters(args)
     try:
@@ -309,13 +309,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_moment_arms(args: argparse.Namespace) -> int:
     """Write moment_arms.csv and moment_arms.png for a scapular-plane abduction sweep."""
-    from shoulder_pin.fileio import check_targets, write_table_csv
-    from shoulder_pin.moment_arms import ROWS, moment_arms
-    from shoulder_pin.muscle_paths import muscle_paths
+    from shoulder_pin.io.fileio import check_targets, write_table_csv
+    from shoulder_pin.model.moment_arms import ROWS, moment_arms
+    from shoulder_pin.model.muscle_paths import muscle_paths
 
     params = _parameters(args)
     try:
-        from shoulder_pin.plots import plot_moment_arms
+        from shoulder_pin.viz.plots import plot_moment_arms
     except ImportError:
         plot_moment_arms = None
     out = Path(args.out)
@@ -341,7 +341,7 @@ def cmd_moment_arms(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     """Time the batched pipeline against the per-frame reference; print the report."""
-    from shoulder_pin.benchmark import run_benchmark
+    from shoulder_pin.bench.benchmark import run_benchmark
 
     if args.frames < 2:
         raise ShoulderPinError(f"--frames {args.frames}: must be >= 2")
@@ -353,13 +353,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     """Show a movement in Meshcat: live on --host (loopback by default), or a static --html page."""
     try:
-        from shoulder_pin.viewer import ShoulderViewer
+        from shoulder_pin.viz.viewer import ShoulderViewer
     except ImportError as exc:
         raise ShoulderPinError(
             f"the viewer needs meshcat ({exc.name} is missing): pip install 'shoulder-pin[viewer]'"
         ) from exc
-    from shoulder_pin.analysis import analyze
     from shoulder_pin.errors import OutputExistsError
+    from shoulder_pin.pipeline import analyze
 
     if args.frames < 2:
         raise ShoulderPinError(f"--frames {args.frames}: must be at least 2")

@@ -3,7 +3,7 @@
 Columns (see :data:`BASE_COLUMNS` and :meth:`Results.columns`): time and angles, generalized
 forces Q, moment arms W in mm (the paper's sign: a negative theta row elevates), muscle forces in N
 and in % of F_max, the joint reaction R in N (fixed frame) and in % body weight, and the status of
-the frame (``solved`` or ``infeasible``; see :mod:`shoulder_pin.recruitment`).
+the frame (``solved`` or ``infeasible``; see :mod:`shoulder_pin.solve.recruitment`).
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from shoulder_pin.errors import InfeasibleRecruitmentError
-from shoulder_pin.moment_arms import ROWS
-from shoulder_pin.motions import Motion
-from shoulder_pin.parameters import ModelParameters
-from shoulder_pin.recruitment import INFEASIBLE, SOLVED, Recruitment
+from shoulder_pin.model.moment_arms import ROWS
+from shoulder_pin.model.motion import Motion
+from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.solve.recruitment import INFEASIBLE, SOLVED, Recruitment
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -74,7 +74,7 @@ class Results:
         constraint_form: per frame, the constraint solved: ``"body"`` (B F = M) or ``"euler"``
             (W F = Q), shape (n,).
         wrap_end_state: the muscle paths' state at the last frame (to continue the sequence in
-            the next chunk, see :func:`shoulder_pin.analysis.analyze_chunks`); None if unknown.
+            the next chunk, see :func:`shoulder_pin.pipeline.analyze_chunks`); None if unknown.
     """
 
     motion: Motion

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.parameters import ModelParameters, load_parameters
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.parameters import ModelParameters, load_parameters
 
 
 @pytest.fixture(scope="session")

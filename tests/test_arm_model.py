@@ -7,10 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoulder_pin.arm_model import ArmModel, urdf_string
 from shoulder_pin.errors import ModelFileError
-from shoulder_pin.euler import body_acceleration, body_jacobian, humerus_rotation, projection_matrix
-from shoulder_pin.lagrangian import (
+from shoulder_pin.model.arm import ArmModel, urdf_string
+from shoulder_pin.model.kinematics import (
+    body_acceleration,
+    body_jacobian,
+    humerus_rotation,
+    projection_matrix,
+)
+from shoulder_pin.model.lagrangian import (
     generalized_forces_lagrangian,
     kinetic_energy_eq2,
     mass_matrix,
@@ -51,7 +56,7 @@ def test_spherical_moments_mapped_by_p_equal_q(params, arm):
 
 def test_body_moments_are_euler_equations(params, arm):
     """M = I dw/dt + w x I w - c x m g (body frame): the Newton-Euler moment about the joint."""
-    from shoulder_pin.lagrangian import joint_inertia
+    from shoulder_pin.model.lagrangian import joint_inertia
 
     q, qd, qdd = _random_states(50)
     J = body_jacobian(q)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from shoulder_pin.analysis import analyze, analyze_chunks, analyze_to_csv, motion_slice
-from shoulder_pin.benchmark import compare
-from shoulder_pin.motions import builtin_motion
-from shoulder_pin.naive import analyze_naive
-from shoulder_pin.recruitment import RecruitmentOptions
+from shoulder_pin.bench.benchmark import compare
+from shoulder_pin.bench.naive import analyze_naive
+from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.pipeline import analyze, analyze_chunks, analyze_to_csv, motion_slice
+from shoulder_pin.solve.recruitment import RecruitmentOptions
 
 
 def _motion():
@@ -56,7 +56,7 @@ def test_chunked_equals_unchunked(params, arm, tmp_path):
 
 def test_wrap_state_carries_the_side_through_a_collinear_pose(params):
     """Frame-by-frame wrapping with the carried state equals the whole-sequence wrapping."""
-    from shoulder_pin.muscle_paths import muscle_paths
+    from shoulder_pin.model.muscle_paths import muscle_paths
 
     q = np.zeros((181, 3))
     q[:, 1] = -np.radians(np.linspace(0.0, 180.0, 181))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shoulder_pin.euler import (
+from shoulder_pin.model.kinematics import (
     body_acceleration,
     body_jacobian,
     body_jacobian_dot,

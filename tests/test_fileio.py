@@ -1,4 +1,4 @@
-"""Tests of shoulder_pin.fileio: atomic writes, CSV and OpenSim Storage tables."""
+"""Tests of shoulder_pin.io.fileio: atomic writes, CSV and OpenSim Storage tables."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shoulder_pin.errors import MotionFileError, OutputExistsError
-from shoulder_pin.fileio import (
+from shoulder_pin.io.fileio import (
     atomic_write_text,
     atomic_writer,
     decode_codes,

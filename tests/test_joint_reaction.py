@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shoulder_pin.analysis import analyze
-from shoulder_pin.euler import body_acceleration, body_velocity, humerus_rotation
-from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal
-from shoulder_pin.lagrangian import joint_inertia
-from shoulder_pin.motions import builtin_motion, static_pose
-from shoulder_pin.muscle_paths import muscle_paths
+from shoulder_pin.model.joint_reaction import angle_to_glenoid_deg, glenoid_normal
+from shoulder_pin.model.kinematics import body_acceleration, body_velocity, humerus_rotation
+from shoulder_pin.model.lagrangian import joint_inertia
+from shoulder_pin.model.motion import builtin_motion, static_pose
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.pipeline import analyze
 
 
 @pytest.fixture(scope="module", params=[0.0, 2.0])

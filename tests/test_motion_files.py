@@ -1,4 +1,4 @@
-"""Tests of shoulder_pin.motion_files: reading, mapping, smoothing and writing recorded motions."""
+"""Tests of shoulder_pin.io.motion_files: reading, mapping, smoothing, writing recorded motions."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from shoulder_pin.errors import MotionFileError, OutputExistsError
-from shoulder_pin.fileio import read_sto_table, write_table_csv
-from shoulder_pin.motion_files import (
+from shoulder_pin.io.fileio import read_sto_table, write_table_csv
+from shoulder_pin.io.motion_files import (
     SmoothingOptions,
     example_recording_path,
     make_example_recording,
@@ -18,7 +18,7 @@ from shoulder_pin.motion_files import (
     read_motion_file,
     write_motion_file,
 )
-from shoulder_pin.motions import Motion, builtin_motion
+from shoulder_pin.model.motion import Motion, builtin_motion
 
 EDGE = 10  # frames at each end counted as "ends" in the tolerances below
 
@@ -299,7 +299,7 @@ def test_round_trip_gives_the_analytic_dynamics(tmp_path, name, q_tol_Nm, f_tol_
 
     Within q_tol_Nm of the analytic Q and f_tol_N of its forces, same status on every frame.
     """
-    from shoulder_pin.analysis import analyze
+    from shoulder_pin.pipeline import analyze
 
     motion = builtin_motion(name, 400)
     path = tmp_path / f"{name}.mot"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shoulder_pin.errors import ParameterError
-from shoulder_pin.parameters import (
+from shoulder_pin.model.parameters import (
     MUSCLE_NAMES,
     TABLE_TO_MODEL,
     ModelParameters,
@@ -103,7 +103,7 @@ def test_bad_overrides_name_the_key(params: ModelParameters, key, value, match):
 
 def test_bad_file_names_file_and_key(tmp_path):
     """A parameter file with a missing muscle names the file and the muscle."""
-    from shoulder_pin.parameters import default_parameters_path
+    from shoulder_pin.model.parameters import default_parameters_path
 
     text = default_parameters_path().read_text()
     cut = text[: text.index("[muscles.IS]")]

@@ -21,10 +21,10 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import brute_force_qp
 
-from shoulder_pin.moment_arms import moment_arms
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.recruitment import SOLVED, recruit
-from shoulder_pin.sphere_wrapping import wrap_sphere
+from shoulder_pin.model.moment_arms import moment_arms
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.wrapping import wrap_sphere
+from shoulder_pin.solve.recruitment import SOLVED, recruit
 
 unit_component = st.floats(-1.0, 1.0, allow_nan=False)
 direction = st.tuples(unit_component, unit_component, unit_component).filter(

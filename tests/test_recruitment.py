@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from reference import brute_force_qp
 
-from shoulder_pin.analysis import analyze
-from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion, static_pose
-from shoulder_pin.recruitment import INFEASIBLE, SOLVED, recruit, weighted_pseudo_inverse
+from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion, static_pose
+from shoulder_pin.pipeline import analyze
+from shoulder_pin.solve.recruitment import INFEASIBLE, SOLVED, recruit, weighted_pseudo_inverse
 
 
 def _problem(results):
@@ -123,7 +123,7 @@ def test_recruitment_is_defined_and_continuous_through_gimbal_lock(params):
 @pytest.mark.parametrize("formulation", ["body", "euler"])
 def test_forces_converge_to_the_gimbal_lock_value(params, formulation):
     """F at theta = -eps tends to F at theta = 0 linearly in eps (continuity through the lock)."""
-    from shoulder_pin.motions import Motion
+    from shoulder_pin.model.motion import Motion
 
     eps = np.array([0.0, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6])
     n = len(eps)
@@ -194,7 +194,7 @@ def test_least_violation_matches_bounded_least_squares():
     """The closed-form least moment violation equals SciPy's BVLS residual where it is verified."""
     from scipy.optimize import lsq_linear
 
-    from shoulder_pin.recruitment import least_violation
+    from shoulder_pin.solve.recruitment import least_violation
 
     rng = np.random.default_rng(21)
     n, m = 60, 6

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from shoulder_pin import errors
-from shoulder_pin.analysis import analyze
 from shoulder_pin.cli import main
 from shoulder_pin.errors import (
     InfeasibleRecruitmentError,
@@ -27,10 +26,11 @@ from shoulder_pin.errors import (
     ParameterError,
     ShoulderPinError,
 )
-from shoulder_pin.fileio import atomic_writer, read_table_csv, write_sto, write_table_csv
-from shoulder_pin.motion_files import read_motion_file, write_motion_file
-from shoulder_pin.motions import Motion, builtin_motion, cosine_abduction, static_pose
-from shoulder_pin.parameters import default_parameters_path, load_parameters, parse_override
+from shoulder_pin.io.fileio import atomic_writer, read_table_csv, write_sto, write_table_csv
+from shoulder_pin.io.motion_files import read_motion_file, write_motion_file
+from shoulder_pin.model.motion import Motion, builtin_motion, cosine_abduction, static_pose
+from shoulder_pin.model.parameters import default_parameters_path, load_parameters, parse_override
+from shoulder_pin.pipeline import analyze
 
 DEFAULT_TOML = default_parameters_path().read_text(encoding="utf-8")
 
@@ -761,7 +761,7 @@ def test_moment_arms_refuses_before_writing_anything(tmp_path: Path, capsys) -> 
 
 def test_reproduce_refuses_before_computing(tmp_path: Path) -> None:
     """Reproducing with summary.json present: OutputExistsError at once, nothing written."""
-    from shoulder_pin.reproduction import output_paths, reproduce
+    from shoulder_pin.paper.reproduction import output_paths, reproduce
 
     names = [p.name for p in output_paths(tmp_path)]
     assert names[-2:] == ["report.md", "summary.json"] and "forces.png" in names
@@ -774,7 +774,7 @@ def test_reproduce_refuses_before_computing(tmp_path: Path) -> None:
 
 def _fail_fsync(monkeypatch) -> None:
     """Make the last step of every atomic write fail, after the data went to the temp file."""
-    import shoulder_pin.fileio as fileio
+    import shoulder_pin.io.fileio as fileio
 
     def broken(fd: int) -> None:
         raise OSError(28, "No space left on device")
@@ -783,7 +783,7 @@ def _fail_fsync(monkeypatch) -> None:
 
 
 def _plot_forces(path: Path) -> None:
-    from shoulder_pin.plots import plot_forces
+    from shoulder_pin.viz.plots import plot_forces
 
     plot_forces({"static": analyze(static_pose(45.0), load_parameters())}, path)
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shoulder_pin.errors import WrappingError
-from shoulder_pin.sphere_wrapping import wrap_sphere
+from shoulder_pin.model.wrapping import wrap_sphere
 
 R = 0.03
 

@@ -23,14 +23,14 @@ import pytest
 pytest.importorskip("meshcat")
 
 from shoulder_pin import cli
-from shoulder_pin.analysis import analyze
 from shoulder_pin.errors import OutputExistsError
-from shoulder_pin.euler import humerus_rotation, rot_x
-from shoulder_pin.motions import builtin_motion
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.parameters import ModelParameters
+from shoulder_pin.model.kinematics import humerus_rotation, rot_x
+from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
-from shoulder_pin.viewer import (
+from shoulder_pin.viz.viewer import (
     COLOUR_STOPS,
     DISPLAY_ROTATION,
     N_ARC,

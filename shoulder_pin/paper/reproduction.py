@@ -18,14 +18,14 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin import __version__
-from shoulder_pin.analysis import analyze
-from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.fileio import atomic_write_text, check_targets, jsonable, write_table_csv
-from shoulder_pin.literature import PAPER_RESULTS, moment_arm_bands
-from shoulder_pin.moment_arms import moment_arms
-from shoulder_pin.motions import BUILTIN_MOTIONS, builtin_motion, static_pose
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.parameters import ModelParameters, load_parameters
+from shoulder_pin.io.fileio import atomic_write_text, check_targets, jsonable, write_table_csv
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.moment_arms import moment_arms
+from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion, static_pose
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.parameters import ModelParameters, load_parameters
+from shoulder_pin.paper.literature import PAPER_RESULTS, moment_arm_bands
+from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
 
 logger = logging.getLogger(__name__)
@@ -575,7 +575,7 @@ def reproduce(
         write_table_csv(out / f"{name}.csv", res.columns(), metadata=res.metadata(), force=force)
     if figures:
         say("figures")
-        from shoulder_pin.plots import plot_forces, plot_kinematics, plot_moment_arms
+        from shoulder_pin.viz.plots import plot_forces, plot_kinematics, plot_moment_arms
 
         elev = np.arange(0.0, 180.0 + 1e-9, 1.0)
         q = np.zeros((elev.size, 3))

@@ -20,23 +20,23 @@ from pathlib import Path
 
 import numpy as np
 
-from shoulder_pin.arm_model import ArmModel
 from shoulder_pin.errors import MotionError, ParameterError
-from shoulder_pin.euler import (
+from shoulder_pin.io.fileio import atomic_writer
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
+from shoulder_pin.model.kinematics import (
     body_acceleration,
     body_velocity,
     euler_to_quaternion_xyzw,
     singularity_measure,
 )
-from shoulder_pin.fileio import atomic_writer
-from shoulder_pin.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
-from shoulder_pin.moment_arms import moment_arms
-from shoulder_pin.motions import Motion
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.parameters import ModelParameters, load_parameters
-from shoulder_pin.recruitment import RecruitmentOptions, recruit
+from shoulder_pin.model.moment_arms import moment_arms
+from shoulder_pin.model.motion import Motion
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.parameters import ModelParameters, load_parameters
+from shoulder_pin.model.wrapping import WrapState
 from shoulder_pin.results import Results
-from shoulder_pin.sphere_wrapping import WrapState
+from shoulder_pin.solve.recruitment import RecruitmentOptions, recruit
 
 logger = logging.getLogger(__name__)
 

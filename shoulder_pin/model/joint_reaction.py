@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shoulder_pin.euler import rot_x, rot_y
-from shoulder_pin.parameters import ModelParameters
+from shoulder_pin.model.kinematics import rot_x, rot_y
+from shoulder_pin.model.parameters import ModelParameters
 
 
 def joint_reaction(

@@ -564,7 +564,7 @@ def recruit(
         Pass well-conditioned constraints. The Euler form W = P B within about 1e-6 rad of the
         gimbal lock has cond(W) > 1e6: there the polish may not verify (status ``failed``, never
         ``solved`` unverified), and at the lock itself W F = Q has lost an equation, so its
-        optimum is a different problem's. :func:`shoulder_pin.analysis.analyze` therefore uses
+        optimum is a different problem's. :func:`shoulder_pin.pipeline.analyze` therefore uses
         the body form B F = M near the lock (``EULER_SINGULAR_TOL``).
     """
     opt = options or RecruitmentOptions()

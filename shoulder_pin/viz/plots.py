@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from shoulder_pin.fileio import atomic_writer
-from shoulder_pin.moment_arms import ROWS
+from shoulder_pin.io.fileio import atomic_writer
+from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.results import Results
 
 MUSCLE_COLORS: dict[str, str] = {

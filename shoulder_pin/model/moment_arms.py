@@ -13,8 +13,8 @@ import dataclasses
 
 import numpy as np
 
-from shoulder_pin.euler import projection_matrix
-from shoulder_pin.muscle_paths import MusclePaths
+from shoulder_pin.model.kinematics import projection_matrix
+from shoulder_pin.model.muscle_paths import MusclePaths
 
 ROWS: tuple[str, ...] = ("phi", "theta", "psi")
 """Row labels of W: plane of elevation, elevation, axial rotation."""

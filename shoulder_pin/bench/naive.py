@@ -14,13 +14,13 @@ import dataclasses
 import numpy as np
 from scipy.optimize import lsq_linear
 
-from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.joint_reaction import joint_reaction
-from shoulder_pin.moment_arms import moment_arms
-from shoulder_pin.motions import Motion
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.parameters import ModelParameters
-from shoulder_pin.recruitment import (
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.joint_reaction import joint_reaction
+from shoulder_pin.model.moment_arms import moment_arms
+from shoulder_pin.model.motion import Motion
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.solve.recruitment import (
     FAILED,
     INFEASIBLE,
     SOLVED,

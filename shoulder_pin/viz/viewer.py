@@ -69,12 +69,12 @@ from meshcat.servers.zmqserver import (
 )
 from zmq.eventloop.zmqstream import ZMQStream
 
-from shoulder_pin.arm_model import ArmModel
 from shoulder_pin.errors import ShoulderPinError
-from shoulder_pin.euler import humerus_rotation, rot_x
-from shoulder_pin.fileio import atomic_write_text
-from shoulder_pin.muscle_paths import muscle_paths
-from shoulder_pin.parameters import ModelParameters, load_parameters
+from shoulder_pin.io.fileio import atomic_write_text
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.kinematics import humerus_rotation, rot_x
+from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.results import Results
 
 logger = logging.getLogger(__name__)
@@ -693,7 +693,7 @@ class ShoulderViewer:
         """Stream the motion frame by frame in real time (time_s / speed); late frames are skipped.
 
         Args:
-            results: an analysis (:func:`shoulder_pin.analysis.analyze`).
+            results: an analysis (:func:`shoulder_pin.pipeline.analyze`).
             speed: playback rate, 1 = real time [-].
             loop: start over at the end, until interrupted (KeyboardInterrupt).
 
@@ -793,7 +793,7 @@ class ShoulderViewer:
         """The scene as a self-contained HTML page (Meshcat's JavaScript embedded, no network).
 
         Args:
-            path: where to write it, atomically (:func:`shoulder_pin.fileio.atomic_write_text`:
+            path: where to write it, atomically (:func:`shoulder_pin.io.fileio.atomic_write_text`:
                 a temporary file in the same directory, then renamed); None only returns the text.
             force: overwrite an existing file.
 

@@ -13,9 +13,9 @@ import dataclasses
 
 import numpy as np
 
-from shoulder_pin.euler import humerus_rotation, rot_x
-from shoulder_pin.parameters import ModelParameters
-from shoulder_pin.sphere_wrapping import SphereWrap, WrapState, wrap_sphere
+from shoulder_pin.model.kinematics import humerus_rotation, rot_x
+from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.model.wrapping import SphereWrap, WrapState, wrap_sphere
 
 
 def scapula_rotation(params: ModelParameters, q: np.ndarray) -> np.ndarray:

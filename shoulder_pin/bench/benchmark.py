@@ -15,12 +15,12 @@ import tracemalloc
 
 import numpy as np
 
-from shoulder_pin.analysis import STAGES, analyze, motion_slice
-from shoulder_pin.arm_model import ArmModel
-from shoulder_pin.motions import builtin_motion
-from shoulder_pin.naive import analyze_naive
-from shoulder_pin.parameters import load_parameters
-from shoulder_pin.recruitment import SOLVED, RecruitmentOptions
+from shoulder_pin.bench.naive import analyze_naive
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.model.parameters import load_parameters
+from shoulder_pin.pipeline import STAGES, analyze, motion_slice
+from shoulder_pin.solve.recruitment import SOLVED, RecruitmentOptions
 
 MOTION = "slow-abduction-rotation"
 

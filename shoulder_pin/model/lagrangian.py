@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shoulder_pin.euler import body_jacobian, body_jacobian_partials
-from shoulder_pin.parameters import ModelParameters
+from shoulder_pin.model.kinematics import body_jacobian, body_jacobian_partials
+from shoulder_pin.model.parameters import ModelParameters
 
 
 def joint_inertia(params: ModelParameters) -> np.ndarray:

@@ -1,0 +1,1 @@
+"""The benchmark and the naive per-frame reference it is measured against."""

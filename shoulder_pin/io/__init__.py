@@ -1,0 +1,1 @@
+"""Files: atomic writes, CSV tables, OpenSim storage (.sto/.mot), recorded motions."""

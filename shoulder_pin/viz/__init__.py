@@ -1,0 +1,1 @@
+"""Plots (matplotlib) and the Meshcat viewer: the only room that imports either."""
