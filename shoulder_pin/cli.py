@@ -9,6 +9,7 @@ frames exit with 3.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import logging
 import math
 import sys
@@ -262,12 +263,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from shoulder_pin.paper.reproduction import reproduce
 
     params = _parameters(args)
-    try:
-        import matplotlib  # noqa: F401
-
-        figures = True
-    except ImportError:
-        figures = False
+    figures = importlib.util.find_spec("matplotlib") is not None
+    if not figures:
         print("matplotlib is not installed: no figures (pip install 'shoulder-pin[plots]')")
     step = [0]
 
