@@ -19,7 +19,6 @@ NOT_YET_SPLIT = {
     "cli.py",
     "io/fileio.py",
     "io/motion_files.py",
-    "model/parameters.py",
     "paper/reproduction.py",
     "solve/recruitment.py",
     "viz/viewer.py",

@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import sys
 from collections.abc import Mapping
 from functools import cached_property
 from importlib import resources
@@ -24,24 +23,40 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin.errors import ParameterError
+from shoulder_pin.model.muscle_parameters import (
+    MUSCLE_NAMES,
+    TABLE_TO_MODEL,
+    MuscleParameters,
+    muscles_from_dict,
+)
+from shoulder_pin.model.parameter_fields import (
+    check_keys,
+    flatten,
+    parse_override,
+    ranged,
+    readonly,
+    set_key,
+    tomllib,
+)
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-MUSCLE_NAMES: tuple[str, ...] = ("MD", "AD", "PD", "SS", "SC", "IS")
-"""The six muscles of the paper, in the paper's order."""
+__all__ = [
+    "COST_WEIGHTINGS",
+    "FORCE_SIDES",
+    "MUSCLE_NAMES",
+    "TABLE_TO_MODEL",
+    "ModelParameters",
+    "MuscleParameters",
+    "default_parameters_path",
+    "load_parameters",
+    "parameters_from_dict",
+    "parse_override",
+]
 
 COST_WEIGHTINGS: tuple[str, ...] = ("stress", "force_per_pcsa", "force")
 """E = diag(1/PCSA^2) (Eq. 7), diag(1/PCSA), identity (both named in the Discussion)."""
 
 FORCE_SIDES: tuple[str, ...] = ("origin", "insertion")
 """Which segment of a wrapped muscle gives the direction of its force in Eq. 18."""
-
-# Table axes (X lateral, Y anterior, Z superior) -> model axes (x anterior, y superior, z lateral).
-TABLE_TO_MODEL = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
-"""Rotation matrix p_model = TABLE_TO_MODEL @ p_table (a proper rotation, det = +1)."""
 
 # (lo, hi) plausible ranges, in file units. Out of range is an error that names the key; the ranges
 # are wide enough for any human shoulder but catch unit mix-ups (metres written as millimetres).
@@ -60,11 +75,6 @@ _SCALARS: dict[str, tuple[float, float, str]] = {
     "load.mass_kg": (0.0, 200.0, "kg"),
     "load.distance_m": (0.0, 2.0, "m"),
 }
-_MUSCLE_SCALARS: dict[str, tuple[float, float, str]] = {
-    "pcsa_cm2": (0.1, 200.0, "cm^2"),
-    "wrap_radius_mm": (1.0, 200.0, "mm"),
-}
-_POINT_NORM_MM = (1.0, 1000.0)
 _STRINGS: dict[str, tuple[str, ...] | None] = {
     "model.name": None,
     "model.table_axes": None,
@@ -72,29 +82,6 @@ _STRINGS: dict[str, tuple[str, ...] | None] = {
     "recruitment.cost_weighting": COST_WEIGHTINGS,
     "reaction.force_side": FORCE_SIDES,
 }
-_MUSCLE_KEYS = ("long_name", "pcsa_cm2", "insertion_mm", "origin_mm", "wrap_radius_mm")
-
-
-@dataclasses.dataclass(frozen=True)
-class MuscleParameters:
-    """One muscle of Table 1, in the model frame and SI units.
-
-    Attributes:
-        name: short name (MD, AD, PD, SS, SC, IS).
-        long_name: anatomical name.
-        pcsa_m2: physiological cross-section area [m^2].
-        origin_scapula_m: origin in the scapula frame (equal to the fixed frame at the initial
-            pose), shape (3,) [m].
-        insertion_humerus_m: insertion in the humerus frame, shape (3,) [m].
-        wrap_radius_m: radius of the wrapping sphere centred on the joint [m].
-    """
-
-    name: str
-    long_name: str
-    pcsa_m2: float
-    origin_scapula_m: tuple[float, float, float]
-    insertion_humerus_m: tuple[float, float, float]
-    wrap_radius_m: float
 
 
 @dataclasses.dataclass(frozen=True)
@@ -158,32 +145,32 @@ class ModelParameters:
     @cached_property
     def origins_scapula_m(self) -> np.ndarray:
         """Origins in the scapula frame, shape (n_muscles, 3) [m], read-only."""
-        return _readonly(np.array([m.origin_scapula_m for m in self.muscles]))
+        return readonly(np.array([m.origin_scapula_m for m in self.muscles]))
 
     @cached_property
     def insertions_humerus_m(self) -> np.ndarray:
         """Insertions in the humerus frame, shape (n_muscles, 3) [m], read-only."""
-        return _readonly(np.array([m.insertion_humerus_m for m in self.muscles]))
+        return readonly(np.array([m.insertion_humerus_m for m in self.muscles]))
 
     @cached_property
     def wrap_radii_m(self) -> np.ndarray:
         """Wrapping sphere radii, shape (n_muscles,) [m], read-only."""
-        return _readonly(np.array([m.wrap_radius_m for m in self.muscles]))
+        return readonly(np.array([m.wrap_radius_m for m in self.muscles]))
 
     @cached_property
     def pcsa_m2(self) -> np.ndarray:
         """PCSA, shape (n_muscles,) [m^2], read-only."""
-        return _readonly(np.array([m.pcsa_m2 for m in self.muscles]))
+        return readonly(np.array([m.pcsa_m2 for m in self.muscles]))
 
     @cached_property
     def f_max_N(self) -> np.ndarray:
         """Maximal forces F_max = k * PCSA (Fick's law), shape (n_muscles,) [N], read-only."""
-        return _readonly(self.fick_k_N_per_m2 * self.pcsa_m2)
+        return readonly(self.fick_k_N_per_m2 * self.pcsa_m2)
 
     @cached_property
     def f_min_vector_N(self) -> np.ndarray:
         """Lower force bounds, shape (n_muscles,) [N], read-only."""
-        return _readonly(np.full(self.n_muscles, self.f_min_N))
+        return readonly(np.full(self.n_muscles, self.f_min_N))
 
     @cached_property
     def cost_diagonal(self) -> np.ndarray:
@@ -194,7 +181,7 @@ class ModelParameters:
         """
         pcsa_cm2 = self.pcsa_m2 * 1e4
         exponent = {"stress": 2.0, "force_per_pcsa": 1.0, "force": 0.0}[self.cost_weighting]
-        return _readonly(pcsa_cm2**-exponent)
+        return readonly(pcsa_cm2**-exponent)
 
     @property
     def arm_weight_N(self) -> float:
@@ -221,7 +208,7 @@ class ModelParameters:
         """
         raw = copy.deepcopy(dict(self.raw))
         for key, value in overrides.items():
-            _set_key(raw, key, value)
+            set_key(raw, key, value)
         try:
             return parameters_from_dict(raw, source=f"{self.source} + overrides")
         except ParameterError as exc:
@@ -230,47 +217,7 @@ class ModelParameters:
 
     def summary(self) -> dict[str, Any]:
         """Every choice in force, as file keys and file units (for reports and JSON)."""
-        return _flatten(self.raw)
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.setflags(write=False)
-    return a
-
-
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
-def _set_key(raw: dict[str, Any], key: str, value: Any) -> None:
-    parts = key.split(".")
-    node: Any = raw
-    for i, part in enumerate(parts[:-1]):
-        if not isinstance(node, dict):
-            raise ParameterError(
-                f"unknown parameter key {key!r}: {'.'.join(parts[:i])!r} is a value, not a section"
-            )
-        if part not in node:
-            raise ParameterError(
-                f"unknown parameter key {key!r}: no section {'.'.join(parts[: i + 1])!r}"
-                f" (sections: {', '.join(sorted(node)) if isinstance(node, dict) else '-'})"
-            )
-        node = node[part]
-    if not isinstance(node, dict):
-        raise ParameterError(
-            f"unknown parameter key {key!r}: {'.'.join(parts[:-1])!r} is a value, not a section"
-        )
-    if parts[-1] not in node:
-        known = ", ".join(sorted(node))
-        raise ParameterError(f"unknown parameter key {key!r} (known here: {known})")
-    node[parts[-1]] = value
+        return flatten(self.raw)
 
 
 def default_parameters_path() -> Path:
@@ -320,93 +267,6 @@ def load_parameters(
     return params.with_overrides(overrides) if overrides else params
 
 
-def parse_override(text: str) -> tuple[str, Any]:
-    """Parse one ``KEY=VALUE`` override from the command line (VALUE as a TOML value or a string).
-
-    Raises:
-        ParameterError: no ``=`` in the text.
-    """
-    if "=" not in text:
-        raise ParameterError(f"override {text!r} is not KEY=VALUE (e.g. rhythm.scapular_ratio=0.5)")
-    key, _, value = text.partition("=")
-    try:
-        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        parsed = value.strip()
-    return key.strip(), parsed
-
-
-def _number(raw: Mapping[str, Any], section: str, key: str) -> float:
-    name = f"{section}.{key}"
-    if key not in raw:
-        raise ParameterError(f"missing parameter {name!r}")
-    value = raw[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{name} = {value!r}: must be a number")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise ParameterError(
-            f"{name} = an integer of {len(str(abs(value)))} digits: too large, must be a finite"
-            " number"
-        ) from None
-    if not math.isfinite(value):
-        raise ParameterError(f"{name} = {value}: must be finite")
-    return value
-
-
-def _ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) -> float:
-    section, _, key = name.rpartition(".")
-    if key not in raw:
-        raise ParameterError(
-            f"missing parameter {name!r} (a number in {unit}, plausible range [{lo:g}, {hi:g}])"
-        )
-    value = _number(raw, section, key)
-    if not lo <= value <= hi:
-        if unit == "-":  # a pure number: no unit to check
-            raise ParameterError(f"{name} = {value:g}: out of the range [{lo:g}, {hi:g}]")
-        raise ParameterError(
-            f"{name} = {value:g} {unit}: out of the plausible range [{lo:g}, {hi:g}] {unit}"
-            " (check the unit)"
-        )
-    return value
-
-
-def _point(raw: Mapping[str, Any], name: str) -> np.ndarray:
-    key = name.rpartition(".")[2]
-    if key not in raw:
-        raise ParameterError(f"missing parameter {name!r}")
-    value = raw[key]
-    if (
-        not isinstance(value, (list, tuple))
-        or len(value) != 3
-        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
-    ):
-        raise ParameterError(f"{name} = {value!r}: must be a list of three numbers [X, Y, Z] in mm")
-    p = np.array(value, dtype=float)
-    if not np.all(np.isfinite(p)):
-        raise ParameterError(f"{name} = {value!r}: must be finite")
-    norm = float(np.linalg.norm(p))
-    lo, hi = _POINT_NORM_MM
-    if not lo <= norm <= hi:
-        raise ParameterError(
-            f"{name} = {value!r}: {norm:g} mm from the joint centre, outside [{lo:g}, {hi:g}] mm"
-            " (millimetres are declared; were metres written?)"
-        )
-    return p
-
-
-def _check_keys(node: Mapping[str, Any], allowed: tuple[str, ...] | set[str], where: str) -> None:
-    unknown = sorted(set(node) - set(allowed))
-    if unknown:
-        top = where == "<top level>"
-        names = ", ".join(repr(k if top else f"{where}.{k}") for k in unknown)
-        scope = "sections allowed at the top level" if top else f"allowed in [{where}]"
-        raise ParameterError(
-            f"unknown parameter key(s) {names} ({scope}: {', '.join(sorted(allowed))})"
-        )
-
-
 def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelParameters:
     """Validate a parsed parameter file (nested dict in file units) and convert it to SI.
 
@@ -414,7 +274,7 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         ParameterError: names the key at fault.
     """
     sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
-    _check_keys(raw, sections, "<top level>")
+    check_keys(raw, sections, "<top level>")
     for section in sorted(sections):
         if section not in raw:
             raise ParameterError(f"missing section [{section}]")
@@ -424,9 +284,9 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         allowed = {
             n.split(".", 1)[1] for n in (*_SCALARS, *_STRINGS) if n.startswith(section + ".")
         }
-        _check_keys(raw[section], allowed, section)
+        check_keys(raw[section], allowed, section)
 
-    v = {name: _ranged(raw[name.split(".")[0]], name, *spec) for name, spec in _SCALARS.items()}
+    v = {name: ranged(raw[name.split(".")[0]], name, *spec) for name, spec in _SCALARS.items()}
     s: dict[str, str] = {}
     for name, choices in _STRINGS.items():
         section, key = name.split(".")
@@ -438,46 +298,7 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
             raise ParameterError(f"{name} = {value!r}: must be {expected}")
         s[name] = value
 
-    muscles_raw = raw["muscles"]
-    missing = [m for m in MUSCLE_NAMES if m not in muscles_raw]
-    if missing:
-        raise ParameterError(
-            f"missing muscle(s) {', '.join(missing)} in [muscles] (the model needs"
-            f" {', '.join(MUSCLE_NAMES)})"
-        )
-    _check_keys(muscles_raw, MUSCLE_NAMES, "muscles")
-    muscles = []
-    for name in MUSCLE_NAMES:
-        node = muscles_raw[name]
-        where = f"muscles.{name}"
-        if not isinstance(node, Mapping):
-            raise ParameterError(f"[{where}] must be a table")
-        _check_keys(node, _MUSCLE_KEYS, where)
-        pcsa = _ranged(node, f"{where}.pcsa_cm2", *_MUSCLE_SCALARS["pcsa_cm2"])
-        radius = _ranged(node, f"{where}.wrap_radius_mm", *_MUSCLE_SCALARS["wrap_radius_mm"])
-        points = {}
-        for key in ("origin_mm", "insertion_mm"):
-            p = _point(node, f"{where}.{key}")
-            if np.linalg.norm(p) <= radius:
-                raise ParameterError(
-                    f"{where}.{key} = {[float(x) for x in p]}: {np.linalg.norm(p):.3g} mm from"
-                    " the joint centre, inside its wrapping sphere of radius"
-                    f" {where}.wrap_radius_mm = {radius:g} mm (a point must lie outside its sphere)"
-                )
-            points[key] = TABLE_TO_MODEL @ p * 1e-3
-        long_name = node.get("long_name", name)
-        if not isinstance(long_name, str):
-            raise ParameterError(f"{where}.long_name = {long_name!r}: must be a string")
-        muscles.append(
-            MuscleParameters(
-                name=name,
-                long_name=long_name,
-                pcsa_m2=pcsa * 1e-4,
-                origin_scapula_m=tuple(float(x) for x in points["origin_mm"]),
-                insertion_humerus_m=tuple(float(x) for x in points["insertion_mm"]),
-                wrap_radius_m=radius * 1e-3,
-            )
-        )
+    muscles = muscles_from_dict(raw["muscles"])
 
     g = v["body.gravity_mps2"]
     f_max_min = v["recruitment.fick_k_N_per_cm2"] * min(m.pcsa_m2 * 1e4 for m in muscles)
@@ -488,7 +309,7 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         )
     return ModelParameters(
         name=s["model.name"],
-        muscles=tuple(muscles),
+        muscles=muscles,
         arm_mass_kg=v["arm.weight_N"] / g,
         com_distance_m=v["arm.com_distance_m"],
         inertia_longitudinal_kgm2=v["arm.inertia_longitudinal_kgm2"],
