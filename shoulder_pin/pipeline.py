@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_pin.errors import MotionError, ParameterError
-from shoulder_pin.io.fileio import atomic_writer
+from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
 from shoulder_pin.model.kinematics import (

@@ -16,8 +16,6 @@ MAX_MODULE_LINES = 450
 # Modules still above the limit, each to be split by the issue that reworks it (strict xfail: a
 # module split below the limit fails here until it is taken off this list).
 NOT_YET_SPLIT = {
-    "cli.py",
-    "io/fileio.py",
     "io/motion_files.py",
     "paper/reproduction.py",
     "solve/recruitment.py",

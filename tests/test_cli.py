@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shoulder_pin.cli import main
-from shoulder_pin.io.fileio import read_table_csv
+from shoulder_pin.io.csv_table import read_table_csv
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.parameters import MUSCLE_NAMES
 

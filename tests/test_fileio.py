@@ -1,4 +1,4 @@
-"""Tests of shoulder_pin.io.fileio: atomic writes, CSV and OpenSim Storage tables."""
+"""Tests of shoulder_pin.io.atomic, csv_table and storage: atomic writes, CSV and .sto tables."""
 
 from __future__ import annotations
 
@@ -11,16 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from shoulder_pin.errors import MotionFileError, OutputExistsError
-from shoulder_pin.io.fileio import (
-    atomic_write_text,
-    atomic_writer,
-    decode_codes,
-    parse_sto_text,
-    read_sto_table,
-    read_table_csv,
-    write_sto,
-    write_table_csv,
-)
+from shoulder_pin.io.atomic import atomic_write_text, atomic_writer
+from shoulder_pin.io.csv_table import read_table_csv, write_table_csv
+from shoulder_pin.io.storage import decode_codes, parse_sto_text, read_sto_table, write_sto
 
 
 def _listing(directory: Path) -> list[str]:

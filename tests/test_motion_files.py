@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shoulder_pin.errors import MotionFileError, OutputExistsError
-from shoulder_pin.io.fileio import read_sto_table, write_table_csv
+from shoulder_pin.io.csv_table import write_table_csv
 from shoulder_pin.io.motion_files import (
     SmoothingOptions,
     example_recording_path,
@@ -18,6 +18,7 @@ from shoulder_pin.io.motion_files import (
     read_motion_file,
     write_motion_file,
 )
+from shoulder_pin.io.storage import read_sto_table
 from shoulder_pin.model.motion import Motion, builtin_motion
 
 EDGE = 10  # frames at each end counted as "ends" in the tolerances below

@@ -26,8 +26,10 @@ from shoulder_pin.errors import (
     ParameterError,
     ShoulderPinError,
 )
-from shoulder_pin.io.fileio import atomic_writer, read_table_csv, write_sto, write_table_csv
+from shoulder_pin.io.atomic import atomic_writer
+from shoulder_pin.io.csv_table import read_table_csv, write_table_csv
 from shoulder_pin.io.motion_files import read_motion_file, write_motion_file
+from shoulder_pin.io.storage import write_sto
 from shoulder_pin.model.motion import Motion, builtin_motion, cosine_abduction, static_pose
 from shoulder_pin.model.parameters import default_parameters_path, load_parameters, parse_override
 from shoulder_pin.pipeline import analyze
@@ -774,12 +776,12 @@ def test_reproduce_refuses_before_computing(tmp_path: Path) -> None:
 
 def _fail_fsync(monkeypatch) -> None:
     """Make the last step of every atomic write fail, after the data went to the temp file."""
-    import shoulder_pin.io.fileio as fileio
+    import shoulder_pin.io.atomic as atomic
 
     def broken(fd: int) -> None:
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(fileio.os, "fsync", broken)
+    monkeypatch.setattr(atomic.os, "fsync", broken)
 
 
 def _plot_forces(path: Path) -> None:

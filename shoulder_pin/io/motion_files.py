@@ -88,7 +88,9 @@ from scipy.interpolate import make_interp_spline, make_smoothing_spline
 from scipy.signal import savgol_filter
 
 from shoulder_pin.errors import MotionError, MotionFileError
-from shoulder_pin.io.fileio import TextTable, parse_csv_text, parse_sto_text, write_sto
+from shoulder_pin.io.csv_table import parse_csv_text
+from shoulder_pin.io.storage import parse_sto_text, write_sto
+from shoulder_pin.io.text_table import TextTable
 from shoulder_pin.model.motion import MAX_ABS_ANGLE_RAD, Motion
 
 logger = logging.getLogger(__name__)
@@ -424,7 +426,8 @@ def read_motion_file(
 
     Raises:
         MotionFileError: the file is missing, empty or malformed; the message names the file and
-            the line or column at fault (see :mod:`shoulder_pin.io.fileio` for the parsing errors).
+            the line or column at fault (see :mod:`shoulder_pin.io.storage` and
+            :mod:`shoulder_pin.io.csv_table` for the parsing errors).
         MotionError: bad arguments (columns, smoothing options).
     """
     p = Path(path)

@@ -18,7 +18,9 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin import __version__
-from shoulder_pin.io.fileio import atomic_write_text, check_targets, jsonable, write_table_csv
+from shoulder_pin.io.atomic import atomic_write_text, check_targets
+from shoulder_pin.io.cells import jsonable
+from shoulder_pin.io.csv_table import write_table_csv
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion, static_pose

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from shoulder_pin.io.fileio import atomic_writer
+from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.results import Results
 

@@ -70,7 +70,7 @@ from meshcat.servers.zmqserver import (
 from zmq.eventloop.zmqstream import ZMQStream
 
 from shoulder_pin.errors import ShoulderPinError
-from shoulder_pin.io.fileio import atomic_write_text
+from shoulder_pin.io.atomic import atomic_write_text
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.muscle_paths import muscle_paths
@@ -793,7 +793,7 @@ class ShoulderViewer:
         """The scene as a self-contained HTML page (Meshcat's JavaScript embedded, no network).
 
         Args:
-            path: where to write it, atomically (:func:`shoulder_pin.io.fileio.atomic_write_text`:
+            path: where to write it, atomically (:func:`shoulder_pin.io.atomic.atomic_write_text`:
                 a temporary file in the same directory, then renamed); None only returns the text.
             force: overwrite an existing file.
 

@@ -1,0 +1,27 @@
+"""``shoulder-pin bench``: time the batched pipeline against the per-frame reference."""
+
+from __future__ import annotations
+
+import argparse
+
+from shoulder_pin.errors import ShoulderPinError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``bench`` subcommand."""
+    p = sub.add_parser("bench", help="benchmark the batched pipeline against the per-frame loop")
+    p.add_argument("--frames", type=int, default=20_000, help="frames (default: 20000)")
+    p.add_argument("--naive-frames", type=int, default=None, help="frames for the naive loop")
+    p.add_argument("--solver", default="piqp", choices=("piqp", "active-set"))
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Time the batched pipeline against the per-frame reference; print the report."""
+    from shoulder_pin.bench.benchmark import run_benchmark
+
+    if args.frames < 2:
+        raise ShoulderPinError(f"--frames {args.frames}: must be >= 2")
+    for line in run_benchmark(args.frames, naive_frames=args.naive_frames, solver=args.solver):
+        print(line)
+    return 0

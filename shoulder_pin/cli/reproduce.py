@@ -1,0 +1,79 @@
+"""``shoulder-pin reproduce``: section 3 of the paper (tables, summary.json, report.md, figures)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+
+from shoulder_pin.cli.messages import report_infeasible
+from shoulder_pin.cli.options import add_common, int_at_least, parameters
+
+_MOVEMENTS = ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` subcommand."""
+    p = sub.add_parser(
+        "reproduce",
+        help="run section 3 of the paper: tables, summary.json, report.md, figures",
+    )
+    p.add_argument("--out", default="results", help="output directory (default: results)")
+    p.add_argument(
+        "--frames", type=int_at_least(2), default=400, help="frames per movement (default: 400)"
+    )
+    p.add_argument(
+        "--sensitivity-frames",
+        type=int_at_least(2),
+        default=150,
+        help="frames per movement in the sensitivity study (default: 150)",
+    )
+    p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run section 3 of the paper: tables, summary.json, report.md and figures in DIR."""
+    from shoulder_pin.paper.reproduction import reproduce
+
+    params = parameters(args)
+    figures = importlib.util.find_spec("matplotlib") is not None
+    if not figures:
+        print("matplotlib is not installed: no figures (pip install 'shoulder-pin[plots]')")
+    step = [0]
+
+    def progress(msg: str) -> None:
+        step[0] += 1
+        print(f"[{step[0]:2d}] {msg}", flush=True)
+
+    summary = reproduce(
+        args.out,
+        params,
+        n_frames=args.frames,
+        sensitivity_frames=args.sensitivity_frames,
+        figures=figures,
+        force=args.force,
+        progress=progress,
+    )
+    out = Path(args.out)
+    print(f"wrote {out / 'summary.json'}, {out / 'report.md'} and the figures")
+    print("movement                 max R [% BW]  solved frames only  (paper)  infeasible frames")
+    for name in _MOVEMENTS:
+        s = summary[name]
+        solved = s["max_R_bw_pct_solved"]
+        solved_text = "-" if solved is None else f"{solved:.1f}"
+        print(
+            f"{name:25s} {s['max_R_bw_pct']:11.1f}  {solved_text:>18s}"
+            f"  ({summary['paper'][name]['max_R_bw_pct']:5.0f})"
+            f"  {s['n_infeasible']:4d} of {s['n_frames']}"
+        )
+    st = summary["static_45deg"]
+    print(
+        f"45 deg static: {st['no_load_R_bw_pct']:.1f} % BW without load (paper 52),"
+        f" {st['load_2kg_R_bw_pct']:.1f} % BW with 2 kg at {st['load_distance_m']:g} m (paper 95)"
+    )
+    code = 0
+    for name in _MOVEMENTS:
+        code = max(code, report_infeasible(summary[name], name, args.strict))
+    return code

@@ -1,0 +1,81 @@
+"""``shoulder-pin view``: show a movement in Meshcat, live (loopback) or as a static page."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from shoulder_pin.cli.options import (
+    MOTION_CHOICES,
+    add_common,
+    parameters,
+    resolve_motion,
+    with_load,
+)
+from shoulder_pin.errors import OutputExistsError, ShoulderPinError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``view`` subcommand."""
+    p = sub.add_parser(
+        "view",
+        help="show a movement in Meshcat: live on 127.0.0.1, or a static HTML page (--html)",
+    )
+    p.add_argument(
+        "motion",
+        metavar="MOTION",
+        help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file (default reading options)",
+    )
+    p.add_argument("--html", default=None, metavar="FILE", help="write a static page and exit")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address the live viewer listens on (default: 127.0.0.1, this machine only)",
+    )
+    p.add_argument("--port", type=int, default=None, help="web port (default: first free >= 7000)")
+    p.add_argument("--speed", type=float, default=1.0, help="replay speed (default: 1, real time)")
+    p.add_argument("--frames", type=int, default=100, help="frames of a built-in movement")
+    p.add_argument(
+        "--fps", type=float, default=30.0, help="animation keyframes per second (--html)"
+    )
+    p.add_argument("--load-kg", type=float, default=None, help="mass in the hand [kg]")
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Show a movement in Meshcat: live on --host (loopback by default), or a static --html page."""
+    try:
+        from shoulder_pin.viz.viewer import ShoulderViewer
+    except ImportError as exc:
+        raise ShoulderPinError(
+            f"the viewer needs meshcat ({exc.name} is missing): pip install 'shoulder-pin[viewer]'"
+        ) from exc
+    from shoulder_pin.pipeline import analyze
+
+    if args.frames < 2:
+        raise ShoulderPinError(f"--frames {args.frames}: must be at least 2")
+    if not args.speed > 0:
+        raise ShoulderPinError(f"--speed {args.speed:g}: must be > 0")
+    if not args.fps > 0:
+        raise ShoulderPinError(f"--fps {args.fps:g}: must be > 0")
+    out = Path(args.html) if args.html is not None else None
+    if out is not None and out.exists() and not args.force:  # fail before the analysis
+        raise OutputExistsError(
+            f"{out}: the output file exists already; use --force to overwrite it"
+        )
+    params = with_load(parameters(args), args)
+    results = analyze(resolve_motion(args.motion, args.frames), params)
+    if out is not None:
+        with ShoulderViewer(params, open_server=False) as viewer:
+            viewer.animation(results, fps=args.fps)
+            viewer.static_html(out, force=args.force)
+        print(f"wrote {out} (open it in a browser; Open Controls > Animations plays and scrubs)")
+        return 0
+    with ShoulderViewer(params, host=args.host, port=args.port) as viewer:
+        print(f"Meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
+        try:
+            viewer.play(results, speed=args.speed, loop=True)
+        except KeyboardInterrupt:
+            print("stopped; viewer closed")
+    return 0

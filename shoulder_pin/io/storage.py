@@ -1,0 +1,239 @@
+"""OpenSim Storage (``.sto``/``.mot``) text tables: read and write.
+
+The Storage header follows OpenSim's documentation ("Storage (.sto) Files", "Motion (.mot) Files")
+and opensim-core's readers (``Storage::parseHeaders``, ``DelimFileAdapter::extendRead``): a name
+line, then ``version=1``, ``nRows=``, ``nColumns=`` (time included), ``inDegrees=yes|no``, further
+``key=value`` lines (OpenSim keeps them as table metadata), ``endheader``, one tab-separated line
+of column labels starting with ``time``, then tab-separated rows. NaN is written as ``NaN``.
+
+Parsing errors raise :class:`~shoulder_pin.errors.MotionFileError` naming the file and the line (and
+column) at fault.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shoulder_pin.errors import MotionFileError
+from shoulder_pin.io.atomic import atomic_write_text
+from shoulder_pin.io.cells import (
+    as_columns,
+    check_metadata_key,
+    column_kind,
+    encode_metadata_value,
+    format_number,
+)
+from shoulder_pin.io.text_table import TextTable, check_unique_labels, read_lines, split_fields
+
+STO_RESERVED_KEYS = frozenset(
+    {"name", "version", "nRows", "nColumns", "inDegrees", "nr", "nc", "datarows", "datacolumns"}
+    | {"range", "otherdata", "units", "endheader", "DataType", "OpenSimVersion", "header"}
+)
+"""Header keys that the Storage writer sets itself or that OpenSim's readers interpret."""
+
+
+_SIMM_SPACE_KEYS = ("name", "datacolumns", "datarows", "range", "otherdata")
+
+
+def parse_sto_text(path: str | os.PathLike[str]) -> TextTable:
+    """Read an OpenSim ``.sto``/``.mot`` file into a :class:`TextTable` (cells still strings).
+
+    The header runs to the line ``endheader``. Header lines ``key=value`` are collected; SIMM-style
+    ``name X``, ``datacolumns N``, ``datarows N``, ``range a b`` too; a first line without ``=`` is
+    the name; other lines (blank lines excluded) are kept under ``comments``. After ``endheader``
+    (and blank lines) comes the line of labels, the first being ``time``; then one row per line,
+    tab- or whitespace-separated. ``nRows``/``nColumns`` (or ``datarows``/``datacolumns``), when
+    given, must match the data.
+
+    Raises:
+        MotionFileError: file not found or empty, no ``endheader``, no labels, first label not
+            ``time``, repeated labels, a row with the wrong number of fields, or counts that
+            disagree with the header; the message names the file and the line.
+    """
+    p, lines = read_lines(path)
+    header: dict[str, Any] = {}
+    comments: list[str] = []
+    end = None
+    for k, raw in enumerate(lines):
+        line = raw.strip()
+        if line.lower() == "endheader":
+            end = k
+            break
+        if not line:
+            continue
+        if "=" in line:
+            key, _, value = line.partition("=")
+            header[key.strip()] = value.strip()
+        elif line.split(maxsplit=1)[0] in _SIMM_SPACE_KEYS and " " in line:
+            key, _, value = line.partition(" ")
+            header[key] = value.strip()
+        elif k == 0:
+            header["name"] = line
+        else:
+            comments.append(line)
+    if end is None:
+        raise MotionFileError(
+            f"{p}: no 'endheader' line: the header never ends (read {len(lines)} lines);"
+            " an OpenSim .mot/.sto header must end with a line 'endheader'"
+        )
+    if comments:
+        header["comments"] = "\n".join(comments)
+    k = end + 1
+    while k < len(lines) and not lines[k].strip():
+        k += 1
+    if k >= len(lines):
+        raise MotionFileError(f"{p}, line {end + 1}: no column labels after 'endheader'")
+    label_line = k + 1
+    labels = split_fields(lines[k])
+    if labels[0].lower() != "time":
+        raise MotionFileError(
+            f"{p}, line {label_line}: the first column is {labels[0]!r}; OpenSim files start"
+            " with a 'time' column"
+        )
+    labels[0] = "time"
+    check_unique_labels(p, labels, label_line)
+    rows, numbers = [], []
+    for k2 in range(k + 1, len(lines)):
+        if not lines[k2].strip():
+            continue
+        fields = split_fields(lines[k2])
+        if len(fields) != len(labels):
+            raise MotionFileError(
+                f"{p}, line {k2 + 1}: {len(fields)} fields, expected {len(labels)} (the columns"
+                f" of line {label_line}: {', '.join(labels)})"
+            )
+        rows.append(fields)
+        numbers.append(k2 + 1)
+    if not rows:
+        raise MotionFileError(f"{p}: no data rows after the column labels (line {label_line})")
+    for key in ("nRows", "datarows"):
+        _check_count(p, header, key, len(rows), "data rows")
+    for key in ("nColumns", "datacolumns"):
+        _check_count(p, header, key, len(labels), "columns (time included)")
+    return TextTable(p, labels, rows, np.array(numbers), header, label_line)
+
+
+def _check_count(p: Path, header: Mapping[str, Any], key: str, actual: int, what: str) -> None:
+    if key not in header:
+        return
+    try:
+        declared = int(str(header[key]).split()[0])
+    except (ValueError, IndexError):
+        raise MotionFileError(f"{p}: header {key}={header[key]!r} is not an integer") from None
+    if declared != actual:
+        raise MotionFileError(
+            f"{p}: the header says {key}={declared} but the file has {actual} {what}"
+            " (truncated file, or a header to correct)"
+        )
+
+
+def write_sto(
+    path: str | os.PathLike[str],
+    columns: Mapping[str, np.ndarray],
+    *,
+    name: str,
+    in_degrees: bool,
+    metadata: Mapping[str, Any] | None = None,
+    force: bool = False,
+) -> Path:
+    """Write columns as an OpenSim Storage file (``.sto``; the same layout serves ``.mot``).
+
+    The time column is the one named ``time`` (or ``time_s``, written as ``time``) and comes
+    first. OpenSim reads numbers only, so a text column ``X`` (e.g. ``status``) is written as a
+    numeric column ``X_code``, with the codes 0, 1, ... given to its distinct values in sorted
+    order, and the mapping in the header as ``X_codes=0:value0,1:value1``. Booleans are written
+    as 0/1.
+
+    Args:
+        path: the file to write (parents are created).
+        columns: name -> values, shape (n,); labels must not contain whitespace.
+        name: the table name (first header line), e.g. ``"shoulder_pin results"``.
+        in_degrees: whether angular columns are in degrees (``inDegrees=yes``) or radians.
+        metadata: extra header lines ``key=value`` (encoded with :func:`encode_metadata_value`;
+            keys that OpenSim interprets, :data:`STO_RESERVED_KEYS`, get the prefix ``meta_``).
+        force: overwrite an existing file.
+
+    Returns:
+        The path written.
+
+    Raises:
+        OutputExistsError: ``path`` exists and ``force`` is false.
+        ValueError: no time column, a label with whitespace, or malformed columns.
+    """
+    cols = as_columns(columns)
+    time_key = "time" if "time" in cols else "time_s" if "time_s" in cols else None
+    if time_key is None:
+        raise ValueError(f"write_sto needs a 'time' (or 'time_s') column; got {list(cols)}")
+    if column_kind(time_key, cols[time_key]) != "number":
+        raise ValueError(f"the time column {time_key!r} must be numeric")
+    out: dict[str, np.ndarray] = {"time": cols[time_key]}
+    header: dict[str, str] = {}
+    for label, values in cols.items():
+        if label == time_key:
+            continue
+        if column_kind(label, values) == "text":
+            values = values.astype(str)
+            levels = sorted(set(values.tolist()))
+            codes = {v: i for i, v in enumerate(levels)}
+            label = f"{label}_code"
+            header[f"{label}s"] = ",".join(f"{i}:{v}" for v, i in codes.items())
+            values = np.array([codes[v] for v in values], dtype=int)
+        if label in out:
+            raise ValueError(f"column {label!r} appears twice")
+        out[label] = values
+    for label in out:
+        if not label or any(c.isspace() for c in label):
+            raise ValueError(f"column label {label!r}: OpenSim labels must not contain whitespace")
+    name = " ".join(str(name).replace("=", " ").split()) or "shoulder_pin"
+    n = out["time"].shape[0]
+    lines = [
+        name,
+        "version=1",
+        f"nRows={n}",
+        f"nColumns={len(out)}",
+        f"inDegrees={'yes' if in_degrees else 'no'}",
+    ]
+    for key, value in header.items():
+        lines.append(f"{key}={value}")
+    for key, value in (metadata or {}).items():
+        key = check_metadata_key(key, "=")
+        if key in STO_RESERVED_KEYS or any(c.isspace() for c in key):
+            key = "meta_" + "_".join(key.split())
+        lines.append(f"{key}={encode_metadata_value(value)}")
+    lines.append("endheader")
+    lines.append("\t".join(out))
+    formatted = [[format_number(x) for x in v] for v in out.values()]
+    for i in range(n):
+        lines.append("\t".join(col[i] if col[i] != "nan" else "NaN" for col in formatted))
+    return atomic_write_text(path, "\n".join(lines) + "\n", force=force)
+
+
+def read_sto_table(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """Read an OpenSim ``.sto``/``.mot`` file (e.g. one written by :func:`write_sto`).
+
+    Returns:
+        columns: label -> float values, shape (n,), ``time`` first.
+        header: the header's ``key=value`` pairs as strings (``name``, ``version``, ``nRows``,
+            ``nColumns``, ``inDegrees``, the ``X_codes`` mappings, metadata; free lines under
+            ``comments``).
+
+    Raises:
+        MotionFileError: see :func:`parse_sto_text`, and any cell that is not a number (file,
+            line, column).
+    """
+    table = parse_sto_text(path)
+    return {label: table.numeric_column(label) for label in table.labels}, dict(table.header)
+
+
+def decode_codes(mapping: str) -> dict[int, str]:
+    """Parse an ``X_codes`` header value written by :func:`write_sto`: ``"0:a,1:b"`` -> {0: "a"}."""
+    out: dict[int, str] = {}
+    for item in mapping.split(","):
+        code, _, value = item.partition(":")
+        out[int(code)] = value
+    return out
