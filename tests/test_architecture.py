@@ -19,7 +19,6 @@ NOT_YET_SPLIT = {
     "io/motion_files.py",
     "paper/reproduction.py",
     "solve/recruitment.py",
-    "viz/viewer.py",
 }
 
 # Room of a module: its first dotted part below shoulder_pin ("model", "solve", ..., or a top-level
