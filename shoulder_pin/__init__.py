@@ -13,10 +13,11 @@ from shoulder_pin.errors import (
 )
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.moment_arms import MomentArms, moment_arms
-from shoulder_pin.model.motion import Motion, builtin_motion, static_pose
+from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.muscle_paths import MusclePaths, muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, MuscleParameters, load_parameters
 from shoulder_pin.model.wrapping import SphereWrap, wrap_sphere
+from shoulder_pin.paper.movements import builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
 from shoulder_pin.solve.recruitment import Recruitment, recruit

@@ -17,7 +17,6 @@ MAX_MODULE_LINES = 450
 # module split below the limit fails here until it is taken off this list).
 NOT_YET_SPLIT = {
     "io/motion_files.py",
-    "paper/reproduction.py",
     "solve/recruitment.py",
 }
 
@@ -31,7 +30,7 @@ ALLOWED: dict[str, set[str]] = {
     "io": {"model"},
     "results": {"model", "solve", "io"},
     "pipeline": {"model", "solve", "io", "results"},
-    "bench": {"model", "solve", "io", "results", "pipeline"},
+    "bench": {"model", "solve", "io", "results", "pipeline", "paper"},
     "paper": {"model", "solve", "io", "results", "pipeline"},
     "studies": {"model", "solve", "io", "results", "pipeline", "paper"},
     "viz": {"model", "solve", "io", "results", "pipeline", "paper"},

@@ -6,7 +6,7 @@ import numpy as np
 
 from shoulder_pin.bench.benchmark import compare
 from shoulder_pin.bench.naive import analyze_naive
-from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze, analyze_chunks, analyze_to_csv, motion_slice
 from shoulder_pin.solve.recruitment import RecruitmentOptions
 

@@ -8,8 +8,8 @@ import pytest
 from shoulder_pin.model.joint_reaction import angle_to_glenoid_deg, glenoid_normal
 from shoulder_pin.model.kinematics import body_acceleration, body_velocity, humerus_rotation
 from shoulder_pin.model.lagrangian import joint_inertia
-from shoulder_pin.model.motion import builtin_motion, static_pose
 from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.paper.movements import builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
 
 

@@ -7,8 +7,8 @@ import pytest
 from reference import sweep
 
 from shoulder_pin.model.moment_arms import moment_arms
-from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion
 from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
 
 ELEV = np.arange(0.0, 180.0 + 1e-9, 1.0)
 

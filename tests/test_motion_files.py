@@ -19,7 +19,8 @@ from shoulder_pin.io.motion_files import (
     write_motion_file,
 )
 from shoulder_pin.io.storage import read_sto_table
-from shoulder_pin.model.motion import Motion, builtin_motion
+from shoulder_pin.model.motion import Motion
+from shoulder_pin.paper.movements import builtin_motion
 
 EDGE = 10  # frames at each end counted as "ends" in the tolerances below
 

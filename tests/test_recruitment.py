@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from reference import brute_force_qp
 
-from shoulder_pin.model.motion import BUILTIN_MOTIONS, builtin_motion, static_pose
+from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.solve.recruitment import INFEASIBLE, SOLVED, recruit, weighted_pseudo_inverse
 

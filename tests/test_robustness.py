@@ -30,8 +30,9 @@ from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.io.csv_table import read_table_csv, write_table_csv
 from shoulder_pin.io.motion_files import read_motion_file, write_motion_file
 from shoulder_pin.io.storage import write_sto
-from shoulder_pin.model.motion import Motion, builtin_motion, cosine_abduction, static_pose
+from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import default_parameters_path, load_parameters, parse_override
+from shoulder_pin.paper.movements import builtin_motion, cosine_abduction, static_pose
 from shoulder_pin.pipeline import analyze
 
 DEFAULT_TOML = default_parameters_path().read_text(encoding="utf-8")

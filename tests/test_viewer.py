@@ -25,9 +25,9 @@ pytest.importorskip("meshcat")
 from shoulder_pin import cli
 from shoulder_pin.errors import OutputExistsError
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
-from shoulder_pin.model.motion import builtin_motion
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
 from shoulder_pin.viz.viewer import (

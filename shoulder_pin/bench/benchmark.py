@@ -17,8 +17,8 @@ import numpy as np
 
 from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
-from shoulder_pin.model.motion import builtin_motion
 from shoulder_pin.model.parameters import load_parameters
+from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import STAGES, analyze, motion_slice
 from shoulder_pin.solve.recruitment import SOLVED, RecruitmentOptions
 

@@ -12,8 +12,9 @@ import math
 from pathlib import Path
 
 from shoulder_pin.errors import MotionError, ParameterError
-from shoulder_pin.model.motion import BUILTIN_MOTIONS, Motion, builtin_motion
+from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters, load_parameters, parse_override
+from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
 
 MOTION_CHOICES = ", ".join(BUILTIN_MOTIONS) + ","
 """The built-in movements, for the help texts."""

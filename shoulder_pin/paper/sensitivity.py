@@ -1,0 +1,73 @@
+"""The sensitivity study: the headline numbers for each reading of the paper's ambiguous choices."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.paper.cases import moment_arm_crossings, run_movements, static_45
+
+Progress = Callable[[str], None]
+
+SENSITIVITY: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
+    ("rhythm k", "rhythm.scapular_ratio", (1.0 / 3.0, 0.5)),
+    ("cost weighting E", "recruitment.cost_weighting", ("stress", "force_per_pcsa", "force")),
+    ("force side in Eq. 18", "reaction.force_side", ("origin", "insertion")),
+    ("body weight [N]", "body.weight_N", (700.0, 750.0, 800.0)),
+    ("load distance [m]", "load.distance_m", (0.35, 0.5, 0.65)),
+    ("inertia I_l, I_t [kg m^2]", "arm.inertia_swap", ((0.024, 0.003), (0.003, 0.024))),
+)
+"""The ambiguous choices of the paper and the values the sensitivity study tries."""
+
+
+def _headline(params: ModelParameters, n_frames: int) -> dict[str, Any]:
+    runs = run_movements(params, n_frames)
+    row: dict[str, Any] = {}
+    for name, res in runs.items():
+        s = res.summary()
+        row[f"{name}.max_R_bw_pct"] = s["max_R_bw_pct"]
+        row[f"{name}.n_infeasible"] = s["n_infeasible"]
+    st = static_45(params)
+    row["static_45deg.no_load_R_bw_pct"] = st["no_load_R_bw_pct"]
+    row["static_45deg.load_2kg_R_bw_pct"] = st["load_2kg_R_bw_pct"]
+    row.update(moment_arm_crossings(params))
+    return row
+
+
+def sensitivity(
+    params: ModelParameters, n_frames: int = 150, progress: Progress | None = None
+) -> list[dict[str, Any]]:
+    """Headline numbers for each value of each ambiguous choice (one choice changed at a time)."""
+    rows = []
+    base = params.summary()
+    base_row: dict[str, Any] | None = None  # the defaults recur in every group: compute once
+    for label, key, values in SENSITIVITY:
+        for value in values:
+            if key == "arm.inertia_swap":
+                over = {
+                    "arm.inertia_longitudinal_kgm2": value[0],
+                    "arm.inertia_transverse_kgm2": value[1],
+                }
+                shown = f"I_l = {value[0]:g}, I_t = {value[1]:g}"
+                is_default = math.isclose(value[0], params.inertia_longitudinal_kgm2)
+            else:
+                over = {key: value}
+                shown = f"{value:.4g}" if isinstance(value, float) else str(value)
+                current = params.summary()[key]
+                is_default = (
+                    math.isclose(value, current) if isinstance(value, float) else value == current
+                )
+            if progress:
+                progress(f"sensitivity: {label} = {shown}")
+            row = {"choice": label, "key": key, "value": shown, "default": bool(is_default)}
+            variant = params.with_overrides(over)
+            if variant.summary() == base:
+                if base_row is None:
+                    base_row = _headline(variant, n_frames)
+                row.update(base_row)
+            else:
+                row.update(_headline(variant, n_frames))
+            rows.append(row)
+    return rows
