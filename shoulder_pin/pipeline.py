@@ -23,7 +23,8 @@ import numpy as np
 from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.model.arm import ArmModel
-from shoulder_pin.model.joint_reaction import angle_to_glenoid_deg, glenoid_normal, joint_reaction
+from shoulder_pin.model.glenoid import glenoid_measures
+from shoulder_pin.model.joint_reaction import joint_reaction, params_glenoid_frame
 from shoulder_pin.model.kinematics import (
     body_acceleration,
     body_velocity,
@@ -131,7 +132,7 @@ def analyze(
     R = joint_reaction(
         arm.mass_kg, acc, params.gravity_vector, rec.F, paths.force_directions(params.force_side)
     )
-    angle = angle_to_glenoid_deg(R, glenoid_normal(params, q))
+    glenoid = glenoid_measures(R, params_glenoid_frame(params, q), params.stability)
     n_bad = int(np.sum(rec.status != "solved"))
     if n_bad:
         logger.info("%s: %d of %d frame(s) not solved", motion.name, n_bad, motion.n_frames)
@@ -147,7 +148,8 @@ def analyze(
         wrapped=paths.wrapped,
         recruitment=rec,
         R=R,
-        glenoid_angle_deg=angle,
+        glenoid_angle_deg=np.degrees(glenoid.angle_rad),
+        glenoid=glenoid,
         com_acceleration=acc,
         constraint_form=form,
         wrap_end_state=paths.wrap.end_state() if continuous else None,

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from shoulder_pin.errors import InfeasibleRecruitmentError
+from shoulder_pin.model.glenoid import GlenoidMeasures
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters
@@ -70,6 +71,8 @@ class Results:
         recruitment: forces and per-frame status.
         R: joint reaction (scapula on humerus, fixed frame), shape (n, 3) [N].
         glenoid_angle_deg: angle of R to the outward glenoid normal, shape (n,) [deg].
+        glenoid: where R points on the glenoid (angles, stability ratio, margin to the border of
+            ``params.stability``), per frame.
         com_acceleration: of arm + load, shape (n, 3) [m/s^2].
         constraint_form: per frame, the constraint solved: ``"body"`` (B F = M) or ``"euler"``
             (W F = Q), shape (n,).
@@ -89,6 +92,7 @@ class Results:
     recruitment: Recruitment
     R: np.ndarray
     glenoid_angle_deg: np.ndarray
+    glenoid: GlenoidMeasures
     com_acceleration: np.ndarray
     constraint_form: np.ndarray
     wrap_end_state: Any = None
@@ -136,6 +140,10 @@ class Results:
         cols["status"] = self.status.astype(str)
         # Extra columns: diagnostics and the body-frame quantities.
         cols["R_glenoid_angle_deg"] = self.glenoid_angle_deg
+        cols["R_glenoid_si_deg"] = np.degrees(self.glenoid.si_rad)
+        cols["R_glenoid_ap_deg"] = np.degrees(self.glenoid.ap_rad)
+        cols["stability_ratio"] = self.glenoid.stability_ratio
+        cols["stability_margin_deg"] = np.degrees(self.glenoid.margin_rad)
         for i, axis in enumerate("xyz"):
             cols[f"M_{axis}_Nm"] = self.M[:, i]
         cols["residual_Nm"] = self.recruitment.residual_norm_Nm

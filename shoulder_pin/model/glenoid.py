@@ -30,50 +30,7 @@ import dataclasses
 import numpy as np
 
 from shoulder_pin.model.kinematics import rot_x, rot_y
-
-STABILITY_MODES: tuple[str, ...] = ("off", "constraint", "penalty")
-"""``off``: the paper (the direction is only measured); ``constraint``: the reaction is kept inside
-the border; ``penalty``: a quadratic penalty on the shear in the glenoid frame."""
-
-STABILITY_SHAPES: tuple[str, ...] = ("circle", "ellipse")
-"""``circle``: one half angle about n; ``ellipse``: superior-inferior and anterior-posterior ones."""
-
-
-@dataclasses.dataclass(frozen=True)
-class StabilityParameters:
-    """The ``[stability]`` section, in SI units.
-
-    Attributes:
-        mode: one of :data:`STABILITY_MODES`.
-        shape: one of :data:`STABILITY_SHAPES`.
-        half_angle_rad: half angle of the circular border about n [rad].
-        half_angle_si_rad: superior-inferior half angle of the elliptic border [rad].
-        half_angle_ap_rad: anterior-posterior half angle of the elliptic border [rad].
-        penalty_weight: in ``penalty`` mode, the cost of the shear relative to the muscles':
-            ``penalty_weight * mean(E) * |R_t|^2`` is added to F^T E F [-].
-        glenoid_distance_m: distance of the glenoid plane from the joint centre, where the
-            border is drawn and the reaction's point lies [m].
-    """
-
-    mode: str = "off"
-    shape: str = "circle"
-    half_angle_rad: float = float(np.arctan(0.5))
-    half_angle_si_rad: float = float(np.arctan(0.61))
-    half_angle_ap_rad: float = float(np.arctan(0.34))
-    penalty_weight: float = 1.0
-    glenoid_distance_m: float = 0.024
-
-    @property
-    def half_angles_rad(self) -> tuple[float, float]:
-        """The border's (superior-inferior, anterior-posterior) half angles of ``shape`` [rad]."""
-        if self.shape == "circle":
-            return self.half_angle_rad, self.half_angle_rad
-        return self.half_angle_si_rad, self.half_angle_ap_rad
-
-    @property
-    def border_ratios(self) -> np.ndarray:
-        """tan of :attr:`half_angles_rad`: the border's stability ratios (si, ap), shape (2,)."""
-        return np.tan(np.array(self.half_angles_rad))
+from shoulder_pin.model.stability_parameters import StabilityParameters
 
 
 def glenoid_frame(
@@ -151,7 +108,9 @@ def border_angle_rad(azimuth_si: np.ndarray, azimuth_ap: np.ndarray, ratios: np.
     norm = np.hypot(azimuth_si, azimuth_ap)
     safe = np.where(norm > 0, norm, 1.0)
     inv = np.hypot(azimuth_si / safe / ratios[0], azimuth_ap / safe / ratios[1])
-    return np.where(norm > 0, np.arctan(1.0 / np.where(norm > 0, inv, 1.0)), np.arctan(ratios.min()))
+    return np.where(
+        norm > 0, np.arctan(1.0 / np.where(norm > 0, inv, 1.0)), np.arctan(ratios.min())
+    )
 
 
 def glenoid_measures(

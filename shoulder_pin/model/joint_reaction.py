@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from shoulder_pin.model.kinematics import rot_x, rot_y
+from shoulder_pin.model.glenoid import glenoid_frame
 from shoulder_pin.model.parameters import ModelParameters
 
 
@@ -41,15 +41,28 @@ def joint_reaction(
 def glenoid_normal(params: ModelParameters, q: np.ndarray) -> np.ndarray:
     """Outward glenoid normal in the fixed frame, shape (n, 3): Rx(k theta) Rx(a) Ry(-b) e_z.
 
-    a is the inferior and b the posterior inclination (``reaction.glenoid_*_tilt_deg``).
+    a is the inferior and b the posterior inclination (``reaction.glenoid_*_tilt_deg``); the
+    normal is the last column of :func:`shoulder_pin.model.glenoid.glenoid_frame`.
     """
-    n0 = (
-        rot_x(params.glenoid_inferior_tilt_rad)
-        @ rot_y(-params.glenoid_posterior_tilt_rad)
-        @ np.array([0.0, 0.0, 1.0])
+    return params_glenoid_frame(params, q)[:, :, 2]
+
+
+def params_glenoid_frame(params: ModelParameters, q: np.ndarray) -> np.ndarray:
+    """The glenoid frame of :func:`shoulder_pin.model.glenoid.glenoid_frame` for these parameters.
+
+    Args:
+        params: the model (rhythm k and the glenoid's tilts).
+        q: (phi, theta, psi), shape (n, 3) [rad].
+
+    Returns:
+        shape (n, 3, 3): columns anterior, superior, outward normal (fixed frame).
+    """
+    return glenoid_frame(
+        q,
+        params.scapular_ratio,
+        params.glenoid_inferior_tilt_rad,
+        params.glenoid_posterior_tilt_rad,
     )
-    Rs = rot_x(params.scapular_ratio * np.atleast_2d(q)[:, 1])
-    return Rs @ n0
 
 
 def angle_to_glenoid_deg(R: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ import copy
 import dataclasses
 import math
 from collections.abc import Mapping
-from functools import cached_property
+from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -38,6 +38,7 @@ from shoulder_pin.model.parameter_fields import (
     set_key,
     tomllib,
 )
+from shoulder_pin.model.stability_parameters import StabilityParameters, stability_from_dict
 
 __all__ = [
     "COST_WEIGHTINGS",
@@ -109,6 +110,7 @@ class ModelParameters:
         glenoid_posterior_tilt_rad: posterior inclination of the glenoid normal [rad].
         load_mass_kg: point mass in the hand [kg].
         load_distance_m: its distance from the joint centre along the humeral axis [m].
+        stability: the ``[stability]`` section (glenoid border, constraint or penalty).
         source: where the parameters came from (file path or "default").
     """
 
@@ -129,6 +131,7 @@ class ModelParameters:
     glenoid_posterior_tilt_rad: float
     load_mass_kg: float
     load_distance_m: float
+    stability: StabilityParameters
     source: str = "default"
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
@@ -267,14 +270,25 @@ def load_parameters(
     return params.with_overrides(overrides) if overrides else params
 
 
+@cache
+def _default_section(name: str) -> dict[str, Any]:
+    """A section of the packaged default file (for the optional sections a file may omit)."""
+    return tomllib.loads(default_parameters_path().read_text(encoding="utf-8"))[name]
+
+
 def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelParameters:
     """Validate a parsed parameter file (nested dict in file units) and convert it to SI.
+
+    The ``[stability]`` section is optional: without it, the packaged default's applies (and is
+    written into ``raw``, so that overrides can address it).
 
     Raises:
         ParameterError: names the key at fault.
     """
     sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
-    check_keys(raw, sections, "<top level>")
+    check_keys(raw, sections | {"stability"}, "<top level>")
+    raw = {**raw, "stability": raw.get("stability", copy.deepcopy(_default_section("stability")))}
+    stability = stability_from_dict(raw["stability"])
     for section in sorted(sections):
         if section not in raw:
             raise ParameterError(f"missing section [{section}]")
@@ -325,6 +339,7 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         glenoid_posterior_tilt_rad=math.radians(v["reaction.glenoid_posterior_tilt_deg"]),
         load_mass_kg=v["load.mass_kg"],
         load_distance_m=v["load.distance_m"],
+        stability=stability,
         source=source,
         raw=copy.deepcopy(dict(raw)),
     )
