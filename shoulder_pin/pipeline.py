@@ -11,17 +11,20 @@ numbers as one :func:`analyze` call.
 
 from __future__ import annotations
 
-import csv
+import contextlib
 import logging
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.io.atomic import atomic_writer
+from shoulder_pin.io.csv_table import CsvTableStream
+from shoulder_pin.io.storage import StoTableStream
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.glenoid import glenoid_measures
 from shoulder_pin.model.joint_reaction import joint_reaction, params_glenoid_frame
@@ -36,7 +39,7 @@ from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.wrapping import WrapState
-from shoulder_pin.results import Results
+from shoulder_pin.results import TEXT_COLUMN_VALUES, Results, summarize
 from shoulder_pin.solve.recruitment import RecruitmentOptions, recruit
 
 logger = logging.getLogger(__name__)
@@ -244,6 +247,78 @@ def analyze_chunks(
         yield res
 
 
+def analyze_to_files(
+    motion: Motion,
+    csv_path: str | os.PathLike[str],
+    params: ModelParameters | None = None,
+    *,
+    sto_path: str | os.PathLike[str] | None = None,
+    chunk_frames: int = 10_000,
+    force: bool = False,
+    metadata: Mapping[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    **kwargs,
+) -> dict[str, Any]:
+    """Stream the results table of :meth:`Results.columns` to a CSV (and a .sto), chunk by chunk.
+
+    Memory is bounded by ``chunk_frames``: no chunk's results or file text outlive it (only five
+    numbers per frame are kept, for the summary). Each file is written atomically (it appears
+    complete or not at all); floats as ``repr``. The numbers are those of one :func:`analyze`.
+
+    Args:
+        motion: the movement.
+        csv_path: the results table to write.
+        params: the model; None loads the packaged defaults.
+        sto_path: also write the table as an OpenSim Storage file (radians; ``status`` as codes).
+        chunk_frames: frames analyzed and written at a time.
+        force: overwrite existing files.
+        metadata: the files' metadata (e.g. :func:`~shoulder_pin.results.run_metadata`); none
+            written if None.
+        progress: called as ``progress(done, total)`` [frames] after each chunk.
+        **kwargs: passed to :func:`analyze_chunks` (formulation, arm, options, ...).
+
+    Returns:
+        The summary of the whole run (:func:`~shoulder_pin.results.summarize`).
+    """
+    params = params if params is not None else load_parameters()
+    keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
+    n_qp = 0
+    with contextlib.ExitStack() as stack:
+        table = CsvTableStream(
+            stack.enter_context(atomic_writer(Path(csv_path), force=force)), metadata=metadata
+        )
+        sto = None
+        if sto_path is not None:
+            sto = StoTableStream(
+                stack.enter_context(atomic_writer(Path(sto_path), force=force)),
+                name=Path(sto_path).stem,
+                in_degrees=False,
+                n_rows=motion.n_frames,
+                metadata=metadata,
+                levels=TEXT_COLUMN_VALUES,
+            )
+        done = 0
+        for res in analyze_chunks(motion, params, chunk_frames=chunk_frames, **kwargs):
+            cols = res.columns()
+            table.write(cols)
+            if sto is not None:
+                sto.write(cols)
+            keep["R"].append(res.R_bw_pct)
+            keep["elev"].append(res.motion.elevation_deg())
+            keep["time"].append(res.motion.time_s)
+            keep["status"].append(res.status)
+            keep["res"].append(res.recruitment.residual_norm_Nm)
+            n_qp += res.recruitment.n_qp
+            done += res.n_frames
+            del res, cols
+            if progress is not None:
+                progress(done, motion.n_frames)
+    joined = {k: np.concatenate(v) for k, v in keep.items()}
+    return summarize(
+        joined["R"], joined["elev"], joined["time"], joined["status"], joined["res"], n_qp
+    )
+
+
 def analyze_to_csv(
     motion: Motion,
     path: str | os.PathLike[str],
@@ -254,32 +329,12 @@ def analyze_to_csv(
     progress: Callable[[int, int], None] | None = None,
     **kwargs,
 ) -> dict[str, int]:
-    """Stream the results table of :meth:`Results.columns` to a CSV file, chunk by chunk.
-
-    Written atomically (the file appears complete or not at all); floats as ``repr``.
-    ``progress(done, total)`` is called after each chunk (frames). Other keyword arguments go to
-    :func:`analyze_chunks`.
+    """Stream the results table to a CSV file without metadata (see :func:`analyze_to_files`).
 
     Returns:
-        Counts: frames, and frames per status.
+        Counts: ``n_frames``, ``n_solved``, ``n_infeasible``, ``n_failed``.
     """
-    counts: dict[str, int] = {"n_frames": 0}
-    with atomic_writer(Path(path), force=force) as fh:
-        writer = csv.writer(fh, lineterminator="\n")
-        for k, res in enumerate(
-            analyze_chunks(motion, params, chunk_frames=chunk_frames, **kwargs)
-        ):
-            cols = res.columns()
-            if k == 0:
-                writer.writerow(list(cols))
-            text = [
-                v.astype(str) if v.dtype.kind in "US" else [repr(float(x)) for x in v]
-                for v in cols.values()
-            ]
-            writer.writerows(zip(*text, strict=True))
-            counts["n_frames"] += res.n_frames
-            for st in np.unique(res.status):
-                counts[f"n_{st}"] = counts.get(f"n_{st}", 0) + int(np.sum(res.status == st))
-            if progress is not None:
-                progress(counts["n_frames"], motion.n_frames)
-    return counts
+    s = analyze_to_files(
+        motion, path, params, chunk_frames=chunk_frames, force=force, progress=progress, **kwargs
+    )
+    return {k: s[k] for k in ("n_frames", "n_solved", "n_infeasible", "n_failed")}

@@ -18,7 +18,7 @@ from shoulder_pin.model.glenoid import GlenoidMeasures
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters
-from shoulder_pin.solve.recruitment import INFEASIBLE, SOLVED, Recruitment
+from shoulder_pin.solve.recruitment import INFEASIBLE, METHODS, SOLVED, STATUSES, Recruitment
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -33,6 +33,13 @@ BASE_COLUMNS: tuple[str, ...] = (
     "Q_theta_Nm",
     "Q_psi_Nm",
 )
+
+TEXT_COLUMN_VALUES: dict[str, tuple[str, ...]] = {
+    "status": tuple(sorted(STATUSES)),
+    "method": tuple(sorted(METHODS)),
+    "constraint_form": ("body", "euler"),
+}
+"""The text columns of :meth:`Results.columns` and every value each can take (sorted)."""
 
 
 def frame_ranges(frames: np.ndarray) -> list[list[int]]:
@@ -164,41 +171,16 @@ class Results:
     def summary(self) -> dict[str, Any]:
         """Headline numbers: maximum reaction (all frames, and solved frames only) and counts.
 
-        The maximum over all frames includes infeasible frames (their best-effort forces); where
-        it falls on one, ``max_R_on_infeasible_frame`` says so. Nothing is dropped silently.
+        See :func:`summarize`.
         """
-        R = self.R_bw_pct
-        k = int(np.argmax(R))
-        elev = self.motion.elevation_deg()
-        solved = self.status == SOLVED
-        out: dict[str, Any] = {
-            "max_R_bw_pct": float(R[k]),
-            "elevation_at_max_deg": float(elev[k]),
-            "time_at_max_s": float(self.motion.time_s[k]),
-            "max_R_on_infeasible_frame": bool(self.status[k] == INFEASIBLE),
-            "n_frames": self.n_frames,
-            "n_solved": int(solved.sum()),
-            "n_infeasible": int(np.sum(self.status == INFEASIBLE)),
-            "n_failed": int(np.sum(~solved & (self.status != INFEASIBLE))),
-            "n_qp": self.recruitment.n_qp,
-            "max_residual_Nm": float(self.recruitment.residual_norm_Nm.max()),
-        }
-        if solved.any():
-            ks = int(np.flatnonzero(solved)[np.argmax(R[solved])])
-            out["max_R_bw_pct_solved"] = float(R[ks])
-            out["elevation_at_max_solved_deg"] = float(elev[ks])
-        else:
-            out["max_R_bw_pct_solved"] = None
-            out["elevation_at_max_solved_deg"] = None
-        infeasible = self.status == INFEASIBLE
-        if infeasible.any():
-            out["infeasible_elevation_range_deg"] = [
-                float(elev[infeasible].min()),
-                float(elev[infeasible].max()),
-            ]
-        out["infeasible_frames"] = frame_ranges(np.flatnonzero(infeasible))
-        out["failed_frames"] = frame_ranges(np.flatnonzero(~solved & ~infeasible))
-        return out
+        return summarize(
+            self.R_bw_pct,
+            self.motion.elevation_deg(),
+            self.motion.time_s,
+            self.status,
+            self.recruitment.residual_norm_Nm,
+            self.recruitment.n_qp,
+        )
 
     def unsolved_error(self) -> InfeasibleRecruitmentError | None:
         """The error that strict callers raise when some frames are not solved, else None.
@@ -234,10 +216,71 @@ class Results:
 
     def metadata(self) -> dict[str, Any]:
         """Provenance for files: motion, formulation and every parameter in force."""
-        return {
-            "motion": self.motion.name,
-            "motion_metadata": dict(self.motion.metadata),
-            "formulation": self.formulation,
-            "parameters_source": self.params.source,
-            "parameters": self.params.summary(),
-        }
+        return run_metadata(self.motion, self.params, self.formulation)
+
+
+def run_metadata(motion: Motion, params: ModelParameters, formulation: str) -> dict[str, Any]:
+    """Provenance for files: motion (and its metadata), formulation, every parameter in force."""
+    return {
+        "motion": motion.name,
+        "motion_metadata": dict(motion.metadata),
+        "formulation": formulation,
+        "parameters_source": params.source,
+        "parameters": params.summary(),
+    }
+
+
+def summarize(
+    R_bw_pct: np.ndarray,
+    elevation_deg: np.ndarray,
+    time_s: np.ndarray,
+    status: np.ndarray,
+    residual_Nm: np.ndarray,
+    n_qp: int,
+) -> dict[str, Any]:
+    """Headline numbers of a run: maximum reaction (all frames, solved frames only) and counts.
+
+    The maximum over all frames includes infeasible frames (their best-effort forces); where it
+    falls on one, ``max_R_on_infeasible_frame`` says so. Nothing is dropped silently.
+
+    Args:
+        R_bw_pct: joint reaction per frame, shape (n,) [% BW].
+        elevation_deg: elevation per frame, shape (n,) [deg].
+        time_s: time per frame, shape (n,) [s].
+        status: per frame, one of the recruitment's statuses, shape (n,).
+        residual_Nm: moment residual per frame, shape (n,) [N m].
+        n_qp: frames that needed the QP.
+    """
+    R = np.asarray(R_bw_pct)
+    k = int(np.argmax(R))
+    elev = np.asarray(elevation_deg)
+    status = np.asarray(status)
+    solved = status == SOLVED
+    infeasible = status == INFEASIBLE
+    out: dict[str, Any] = {
+        "max_R_bw_pct": float(R[k]),
+        "elevation_at_max_deg": float(elev[k]),
+        "time_at_max_s": float(time_s[k]),
+        "max_R_on_infeasible_frame": bool(status[k] == INFEASIBLE),
+        "n_frames": int(R.size),
+        "n_solved": int(solved.sum()),
+        "n_infeasible": int(infeasible.sum()),
+        "n_failed": int(np.sum(~solved & ~infeasible)),
+        "n_qp": int(n_qp),
+        "max_residual_Nm": float(np.max(residual_Nm)),
+    }
+    if solved.any():
+        ks = int(np.flatnonzero(solved)[np.argmax(R[solved])])
+        out["max_R_bw_pct_solved"] = float(R[ks])
+        out["elevation_at_max_solved_deg"] = float(elev[ks])
+    else:
+        out["max_R_bw_pct_solved"] = None
+        out["elevation_at_max_solved_deg"] = None
+    if infeasible.any():
+        out["infeasible_elevation_range_deg"] = [
+            float(elev[infeasible].min()),
+            float(elev[infeasible].max()),
+        ]
+    out["infeasible_frames"] = frame_ranges(np.flatnonzero(infeasible))
+    out["failed_frames"] = frame_ranges(np.flatnonzero(~solved & ~infeasible))
+    return out

@@ -45,12 +45,12 @@ def test_simulate_writes_the_schema(tmp_path, capsys):
     """Simulate writes DIR/<motion>.csv with the documented columns, in this order, first."""
     code = main(["simulate", "fast-abduction", "--out", str(tmp_path), "--frames", "30", "--sto"])
     assert code == 0
-    cols, meta = read_table_csv(tmp_path / "fast-abduction.csv")
+    cols, meta = read_table_csv(tmp_path / "fast-abduction.results.csv")
     assert list(cols)[: len(SCHEMA)] == SCHEMA
     assert len(cols["time_s"]) == 30
     assert set(cols["status"]) == {"solved"}
     assert meta["motion"] == "fast-abduction"
-    assert (tmp_path / "fast-abduction.sto").exists()
+    assert (tmp_path / "fast-abduction.results.sto").exists()
     assert "max joint reaction" in capsys.readouterr().out
 
 
@@ -69,7 +69,7 @@ def test_simulate_heavy_load_warns_and_strict_fails(tmp_path, capsys):
     assert main(args) == 0
     err = capsys.readouterr().err
     assert "frames infeasible" in err and "elevation" in err
-    cols, _ = read_table_csv(tmp_path / "slow-abduction.csv")
+    cols, _ = read_table_csv(tmp_path / "slow-abduction.results.csv")
     assert "infeasible" in set(cols["status"])
     assert main([*args, "--force", "--strict"]) == 3
 
@@ -120,14 +120,14 @@ def test_bad_parameter_override_is_one_line(tmp_path, capsys):
 
 
 def test_streamed_simulation_equals_the_single_run(tmp_path, capsys):
-    """Simulate --chunk-frames streams the same table as one run, with progress lines."""
+    """Simulate gives the same table whatever --chunk-frames (the frames written at a time)."""
     one, streamed = tmp_path / "one", tmp_path / "streamed"
     base = ["simulate", "slow-abduction-rotation", "--frames", "120"]
     assert main([*base, "--out", str(one)]) == 0
     assert main([*base, "--out", str(streamed), "--chunk-frames", "50"]) == 0
     assert "of 120 frames" in capsys.readouterr().out
-    a, _ = read_table_csv(one / "slow-abduction-rotation.csv")
-    b, _ = read_table_csv(streamed / "slow-abduction-rotation.csv")
+    a, _ = read_table_csv(one / "slow-abduction-rotation.results.csv")
+    b, _ = read_table_csv(streamed / "slow-abduction-rotation.results.csv")
     assert list(a) == list(b)
     for name in a:
         assert np.array_equal(a[name], b[name]), name

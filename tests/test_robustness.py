@@ -466,7 +466,7 @@ def _cli_files(tmp_path: Path) -> dict[str, str]:
     a_file = tmp_path / "a_file"
     a_file.write_text("not a directory")
     (tmp_path / "exists").mkdir()
-    (tmp_path / "exists" / "slow-abduction.csv").write_text("old")
+    (tmp_path / "exists" / "slow-abduction.results.csv").write_text("old")
     return {
         "BAD_TOML": str(bad_toml),
         "NAN_MOT": str(nan_mot),
@@ -535,12 +535,13 @@ CLI_ERRORS = [
     ),
     pytest.param(
         ["simulate", "slow-abduction", "--frames", "20", "--out", "EXISTS"],
-        r"slow-abduction\.csv: the output file exists already; use --force",
+        r"slow-abduction\.results\.csv: the output file exists already; use --force",
         id="cli-output-exists",
     ),
     pytest.param(
         ["simulate", "slow-abduction", "--frames", "20", "--out", "A_FILE/sub"],
-        r"slow-abduction\.csv: cannot write the output file: .*a_file is a file, not a directory",
+        r"slow-abduction\.results\.csv: cannot write the output file: .*a_file is a file,"
+        " not a directory",
         id="cli-out-under-a-file",
     ),
 ]
@@ -695,7 +696,7 @@ def test_heavy_load_completes_flags_frames_and_exits_3_when_strict(tmp_path: Pat
     argv = ["simulate", "slow-abduction", "--frames", "30", "--load-kg", "20"]
     code, out, err = _run(capsys, [*argv, "--out", str(tmp_path / "a")])
     assert code == 0
-    cols, _ = read_table_csv(tmp_path / "a" / "slow-abduction.csv")
+    cols, _ = read_table_csv(tmp_path / "a" / "slow-abduction.results.csv")
     bad = cols["status"] == "infeasible"
     assert bad.sum() > 0 and set(cols["status"]) == {"solved", "infeasible"}
     assert np.all(cols["residual_Nm"][bad] > 1e-3) and np.all(cols["residual_Nm"][~bad] < 1e-6)
@@ -714,7 +715,7 @@ def test_heavy_load_completes_flags_frames_and_exits_3_when_strict(tmp_path: Pat
     code, _, err = _run(capsys, [*argv, "--out", str(tmp_path / "b"), "--strict"])
     assert code == 3
     assert "exit code 3 (--strict)" in err
-    assert (tmp_path / "b" / "slow-abduction.csv").exists()
+    assert (tmp_path / "b" / "slow-abduction.results.csv").exists()
 
 
 def test_analyze_strict_raises_naming_frames(params) -> None:
@@ -744,14 +745,14 @@ def test_analyze_strict_raises_naming_frames(params) -> None:
 
 def test_simulate_refuses_before_writing_anything(tmp_path: Path, capsys) -> None:
     """With the .sto present and the .csv not, simulate --sto writes nothing (not even the CSV)."""
-    (tmp_path / "slow-abduction.sto").write_text("old")
+    (tmp_path / "slow-abduction.results.sto").write_text("old")
     code, out, err = _run(
         capsys, ["simulate", "slow-abduction", "--frames", "20", "--sto", "--out", str(tmp_path)]
     )
     assert code == 2 and "nothing was written" in err
     assert "simulating" not in out  # refused before computing
-    assert _listing(tmp_path) == ["slow-abduction.sto"]
-    assert (tmp_path / "slow-abduction.sto").read_text() == "old"
+    assert _listing(tmp_path) == ["slow-abduction.results.sto"]
+    assert (tmp_path / "slow-abduction.results.sto").read_text() == "old"
 
 
 def test_moment_arms_refuses_before_writing_anything(tmp_path: Path, capsys) -> None:

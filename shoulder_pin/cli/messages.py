@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from collections.abc import Callable, Iterator
 
 EXIT_ERROR = 2
 """Exit code of a run stopped by an error of shoulder_pin (bad input, unwritable output)."""
@@ -40,3 +42,25 @@ def report_infeasible(summary: dict, label: str, strict: bool) -> int:
             f" verified; written with status 'failed'{tail}"
         )
     return EXIT_STRICT_INFEASIBLE if strict else 0
+
+
+PROGRESS_DELAY_S = 2.0
+"""A progress bar appears once a run has lasted this long [s] (on a terminal only)."""
+
+
+@contextlib.contextmanager
+def progress_bar(total: int, unit: str) -> Iterator[Callable[[int, int], None]]:
+    """A tqdm bar on stderr for ``total`` units; yields ``progress(done, total)`` to feed it.
+
+    The bar shows only on a terminal and only after :data:`PROGRESS_DELAY_S`, so short runs and
+    redirected output stay quiet.
+    """
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, unit=unit, delay=PROGRESS_DELAY_S, file=sys.stderr, disable=None)
+    with bar:
+
+        def progress(done: int, _total: int) -> None:
+            bar.update(done - bar.n)
+
+        yield progress

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from shoulder_pin.cli.messages import EXIT_STRICT_INFEASIBLE, report_infeasible, warn
+from shoulder_pin.cli.messages import progress_bar, report_infeasible
 from shoulder_pin.cli.options import (
     MOTION_CHOICES,
     add_common,
@@ -15,7 +15,6 @@ from shoulder_pin.cli.options import (
     resolve_motion,
     with_load,
 )
-from shoulder_pin.errors import ShoulderPinError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,9 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--chunk-frames",
         type=int_at_least(1),
-        default=None,
+        default=10_000,
         metavar="N",
-        help="stream the CSV to disk N frames at a time (long recordings; memory bounded)",
+        help="frames analyzed and written at a time (default: 10000; memory grows with N)",
     )
     p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
     g = p.add_argument_group("motion files")
@@ -89,41 +88,41 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def output_names(motion_name: str, *, sto: bool) -> list[str]:
+    """The files ``simulate`` writes: ``<stem>.results.csv`` (and ``.results.sto``).
+
+    The ``.results`` part keeps them from ever being the recording they were computed from.
+    """
+    stem = Path(motion_name).stem if motion_name else "motion"
+    return [f"{stem}.results.csv", *([f"{stem}.results.sto"] if sto else [])]
+
+
 def run(args: argparse.Namespace) -> int:
-    """Analyze one movement and write DIR/<motion>.csv (and .sto with --sto)."""
-    from shoulder_pin.io.atomic import check_targets
-    from shoulder_pin.io.csv_table import write_table_csv
-    from shoulder_pin.io.storage import write_sto
-    from shoulder_pin.pipeline import analyze
+    """Analyze one movement; stream DIR/<stem>.results.csv (and .results.sto with --sto)."""
+    from shoulder_pin.io.output_set import OutputSet
+    from shoulder_pin.pipeline import analyze_to_files
+    from shoulder_pin.results import run_metadata
 
     params = with_load(parameters(args), args)
     motion = resolve_motion(args.motion, args.frames, args)
-    stem = Path(motion.name).stem if motion.name else "motion"
-    out = Path(args.out)
-    check_targets(
-        [out / f"{stem}.csv", *([out / f"{stem}.sto"] if args.sto else [])], force=args.force
-    )
-    print(f"simulating {motion.name}: {motion.n_frames} frames")
-    if args.chunk_frames:
-        return _simulate_streamed(args, motion, params, out / f"{stem}.csv")
-    res = analyze(motion, params, formulation=args.formulation)
-    path = write_table_csv(
-        out / f"{stem}.csv", res.columns(), metadata=res.metadata(), force=args.force
-    )
-    print(f"wrote {path}")
-    if args.sto:
-        cols = res.columns()
-        cols = {"time": cols.pop("time_s"), **cols}
-        sto = write_sto(
-            out / f"{stem}.sto",
-            cols,
-            name=stem,
-            in_degrees=False,
-            metadata=res.metadata(),
-            force=args.force,
-        )
-        print(f"wrote {sto}")
-    s = res.summary()
+    names = output_names(motion.name, sto=args.sto)
+    inputs = [args.params, *([args.motion] if Path(args.motion).exists() else [])]
+    with OutputSet(args.out, names, force=args.force, inputs=inputs) as outputs:
+        print(f"simulating {motion.name}: {motion.n_frames} frames", flush=True)
+        with progress_bar(motion.n_frames, "frames") as progress:
+            s = analyze_to_files(
+                motion,
+                outputs.path(names[0]),
+                params,
+                sto_path=outputs.path(names[1]) if args.sto else None,
+                chunk_frames=args.chunk_frames,
+                force=True,  # the staging directory is fresh; OutputSet checked the targets
+                metadata=run_metadata(motion, params, args.formulation),
+                progress=progress,
+                formulation=args.formulation,
+            )
+    for path in outputs.written:
+        print(f"wrote {path}")
     where = ""
     if s["max_R_on_infeasible_frame"]:
         solved = s["max_R_bw_pct_solved"]
@@ -135,36 +134,3 @@ def run(args: argparse.Namespace) -> int:
         f"{where}; {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
     )
     return report_infeasible(s, motion.name, args.strict)
-
-
-def _simulate_streamed(args: argparse.Namespace, motion, params, path: Path) -> int:
-    """Simulate --chunk-frames: stream the table to disk chunk by chunk (memory bounded)."""
-    from shoulder_pin.pipeline import analyze_to_csv
-
-    if args.sto:
-        raise ShoulderPinError(
-            "--sto cannot be combined with --chunk-frames (the .sto needs all frames)"
-        )
-
-    def progress(done: int, total: int) -> None:
-        print(f"  {done} of {total} frames", flush=True)
-
-    counts = analyze_to_csv(
-        motion,
-        path,
-        params,
-        chunk_frames=args.chunk_frames,
-        force=args.force,
-        progress=progress,
-        formulation=args.formulation,
-    )
-    print(f"wrote {path}")
-    n_bad = counts["n_frames"] - counts.get("n_solved", 0)
-    print(f"{counts.get('n_solved', 0)} solved, {n_bad} not solved of {counts['n_frames']} frames")
-    if n_bad:
-        warn(
-            f"{motion.name}: {n_bad} of {counts['n_frames']} frames not"
-            " solved (status column: infeasible frames carry best-effort forces and residual_Nm)"
-        )
-        return EXIT_STRICT_INFEASIBLE if args.strict else 0
-    return 0

@@ -11,12 +11,12 @@ import io
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from shoulder_pin.errors import MotionFileError
-from shoulder_pin.io.atomic import atomic_write_text
+from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.io.cells import (
     as_columns,
     check_metadata_key,
@@ -77,6 +77,50 @@ def parse_csv_text(path: str | os.PathLike[str]) -> TextTable:
     return TextTable(p, labels, rows, np.array(numbers), meta, label_line)
 
 
+class CsvTableStream:
+    """A CSV table written chunk by chunk into an open text file (memory bounded by the chunk).
+
+    The first :meth:`write` writes the ``# key: value`` metadata lines and the header row; every
+    chunk must have the same columns, in the same order. :func:`write_table_csv` is one chunk.
+
+    Args:
+        fh: the open text file (e.g. from :func:`~shoulder_pin.io.atomic.atomic_writer`).
+        metadata: written as ``# key: value`` lines before the header row (see
+            :func:`write_table_csv`).
+    """
+
+    def __init__(self, fh: IO[str], *, metadata: Mapping[str, Any] | None = None) -> None:
+        self._fh = fh
+        self._writer = csv.writer(fh, lineterminator="\n")
+        self._metadata = dict(metadata or {})
+        self.labels: list[str] | None = None
+        self.n_rows = 0
+
+    def write(self, columns: Mapping[str, np.ndarray]) -> None:
+        """Append the rows of ``columns`` (name -> values, shape (n,), numeric or str).
+
+        Raises:
+            ValueError: columns of different lengths, not 1-D, of an unsupported dtype, or not
+                the columns of the first chunk.
+        """
+        cols = as_columns(columns)
+        kinds = {name: column_kind(name, v) for name, v in cols.items()}
+        if self.labels is None:
+            for key, value in self._metadata.items():
+                key = check_metadata_key(key, ":")
+                self._fh.write(f"# {key}: {encode_metadata_value(value)}\n")
+            self.labels = list(cols)
+            self._writer.writerow(self.labels)
+        elif list(cols) != self.labels:
+            raise ValueError(f"chunk columns {list(cols)} differ from the first chunk's")
+        formatted = [
+            [format_number(x) for x in v] if kinds[name] == "number" else [str(x) for x in v]
+            for name, v in cols.items()
+        ]
+        self._writer.writerows(zip(*formatted, strict=True))
+        self.n_rows += next(iter(cols.values())).shape[0]
+
+
 def write_table_csv(
     path: str | os.PathLike[str],
     columns: Mapping[str, np.ndarray],
@@ -105,20 +149,11 @@ def write_table_csv(
         ValueError: columns of different lengths, not 1-D, or of an unsupported dtype.
     """
     cols = as_columns(columns)
-    kinds = {name: column_kind(name, v) for name, v in cols.items()}
-    buf = io.StringIO()
-    for key, value in (metadata or {}).items():
-        buf.write(f"# {check_metadata_key(key, ':')}: {encode_metadata_value(value)}\n")
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(list(cols))
-    n = next(iter(cols.values())).shape[0]
-    formatted = [
-        [format_number(x) for x in v] if kinds[name] == "number" else [str(x) for x in v]
-        for name, v in cols.items()
-    ]
-    for i in range(n):
-        writer.writerow([col[i] for col in formatted])
-    return atomic_write_text(path, buf.getvalue(), force=force)
+    for key in metadata or {}:
+        check_metadata_key(key, ":")
+    with atomic_writer(path, force=force) as fh:
+        CsvTableStream(fh, metadata=metadata).write(cols)
+    return Path(path)
 
 
 def read_table_csv(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

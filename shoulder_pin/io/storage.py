@@ -13,14 +13,14 @@ column) at fault.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
 from shoulder_pin.errors import MotionFileError
-from shoulder_pin.io.atomic import atomic_write_text
+from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.io.cells import (
     as_columns,
     check_metadata_key,
@@ -166,22 +166,39 @@ def write_sto(
         ValueError: no time column, a label with whitespace, or malformed columns.
     """
     cols = as_columns(columns)
+    n = next(iter(cols.values())).shape[0]
+    levels = {
+        k: sorted(set(v.astype(str).tolist())) for k, v in cols.items() if v.dtype.kind in "UO"
+    }
+    _sto_columns(cols, levels)  # malformed columns are refused before the file is opened
+    with atomic_writer(path, force=force) as fh:
+        stream = StoTableStream(
+            fh, name=name, in_degrees=in_degrees, n_rows=n, metadata=metadata, levels=levels
+        )
+        stream.write(cols)
+    return Path(path)
+
+
+def _sto_columns(
+    cols: Mapping[str, np.ndarray], levels: Mapping[str, Sequence[str]]
+) -> dict[str, np.ndarray]:
+    """The columns as written: ``time`` first, text columns ``X`` as codes ``X_code``."""
     time_key = "time" if "time" in cols else "time_s" if "time_s" in cols else None
     if time_key is None:
         raise ValueError(f"write_sto needs a 'time' (or 'time_s') column; got {list(cols)}")
     if column_kind(time_key, cols[time_key]) != "number":
         raise ValueError(f"the time column {time_key!r} must be numeric")
     out: dict[str, np.ndarray] = {"time": cols[time_key]}
-    header: dict[str, str] = {}
     for label, values in cols.items():
         if label == time_key:
             continue
         if column_kind(label, values) == "text":
+            codes = {v: i for i, v in enumerate(levels.get(label, ()))}
             values = values.astype(str)
-            levels = sorted(set(values.tolist()))
-            codes = {v: i for i, v in enumerate(levels)}
+            unknown = sorted(set(values.tolist()) - set(codes))
+            if unknown:
+                raise ValueError(f"column {label!r}: values {unknown} have no code")
             label = f"{label}_code"
-            header[f"{label}s"] = ",".join(f"{i}:{v}" for v, i in codes.items())
             values = np.array([codes[v] for v in values], dtype=int)
         if label in out:
             raise ValueError(f"column {label!r} appears twice")
@@ -189,28 +206,84 @@ def write_sto(
     for label in out:
         if not label or any(c.isspace() for c in label):
             raise ValueError(f"column label {label!r}: OpenSim labels must not contain whitespace")
-    name = " ".join(str(name).replace("=", " ").split()) or "shoulder_pin"
-    n = out["time"].shape[0]
-    lines = [
-        name,
-        "version=1",
-        f"nRows={n}",
-        f"nColumns={len(out)}",
-        f"inDegrees={'yes' if in_degrees else 'no'}",
-    ]
-    for key, value in header.items():
-        lines.append(f"{key}={value}")
-    for key, value in (metadata or {}).items():
-        key = check_metadata_key(key, "=")
-        if key in STO_RESERVED_KEYS or any(c.isspace() for c in key):
-            key = "meta_" + "_".join(key.split())
-        lines.append(f"{key}={encode_metadata_value(value)}")
-    lines.append("endheader")
-    lines.append("\t".join(out))
-    formatted = [[format_number(x) for x in v] for v in out.values()]
-    for i in range(n):
-        lines.append("\t".join(col[i] if col[i] != "nan" else "NaN" for col in formatted))
-    return atomic_write_text(path, "\n".join(lines) + "\n", force=force)
+    return out
+
+
+class StoTableStream:
+    """An OpenSim Storage table written chunk by chunk into an open text file.
+
+    The header needs the row count and the codes of the text columns before the first row, so
+    they are given up front (see :func:`write_sto` for the layout); the first :meth:`write` writes
+    the header and the labels.
+
+    Args:
+        fh: the open text file (e.g. from :func:`~shoulder_pin.io.atomic.atomic_writer`).
+        name: the table name (first header line).
+        in_degrees: whether angular columns are in degrees.
+        n_rows: the number of rows that will be written (``nRows``).
+        metadata: extra header lines (see :func:`write_sto`).
+        levels: for each text column, its possible values: code i is ``levels[X][i]``.
+    """
+
+    def __init__(
+        self,
+        fh: IO[str],
+        *,
+        name: str,
+        in_degrees: bool,
+        n_rows: int,
+        metadata: Mapping[str, Any] | None = None,
+        levels: Mapping[str, Sequence[str]] | None = None,
+    ) -> None:
+        self._fh = fh
+        self._name = " ".join(str(name).replace("=", " ").split()) or "shoulder_pin"
+        self._in_degrees = in_degrees
+        self._n_rows = n_rows
+        self._metadata = dict(metadata or {})
+        self._levels = {k: list(v) for k, v in (levels or {}).items()}
+        self.labels: list[str] | None = None
+        self.n_rows = 0
+
+    def _header(self, out: Mapping[str, np.ndarray]) -> list[str]:
+        lines = [
+            self._name,
+            "version=1",
+            f"nRows={self._n_rows}",
+            f"nColumns={len(out)}",
+            f"inDegrees={'yes' if self._in_degrees else 'no'}",
+        ]
+        for label, values in self._levels.items():
+            if f"{label}_code" in out:
+                lines.append(f"{label}_codes=" + ",".join(f"{i}:{v}" for i, v in enumerate(values)))
+        for key, value in self._metadata.items():
+            key = check_metadata_key(key, "=")
+            if key in STO_RESERVED_KEYS or any(c.isspace() for c in key):
+                key = "meta_" + "_".join(key.split())
+            lines.append(f"{key}={encode_metadata_value(value)}")
+        return [*lines, "endheader", "\t".join(out)]
+
+    def write(self, columns: Mapping[str, np.ndarray]) -> None:
+        """Append the rows of ``columns`` (the same columns at every chunk).
+
+        Raises:
+            ValueError: malformed columns, a text value without a code, more rows than
+                ``n_rows``, or columns that differ from the first chunk's.
+        """
+        out = _sto_columns(as_columns(columns), self._levels)
+        n = next(iter(out.values())).shape[0]
+        if self.n_rows + n > self._n_rows:
+            raise ValueError(f"{self.n_rows + n} rows written; the header says {self._n_rows}")
+        lines = []
+        if self.labels is None:
+            self.labels = list(out)
+            lines = self._header(out)
+        elif list(out) != self.labels:
+            raise ValueError(f"chunk columns {list(out)} differ from the first chunk's")
+        formatted = [[format_number(x) for x in v] for v in out.values()]
+        rows = zip(*formatted, strict=True)
+        lines += ["\t".join(c if c != "nan" else "NaN" for c in row) for row in rows]
+        self._fh.write("\n".join(lines) + "\n")
+        self.n_rows += n
 
 
 def read_sto_table(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

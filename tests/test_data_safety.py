@@ -1,0 +1,183 @@
+"""A careless user's data is never lost: each test is a user's action and the outcome they get.
+
+Inputs are never written over; a run's files appear together or not at all, whenever it is
+interrupted; two runs into one directory never mix (issue 13).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shoulder_pin.cli import main
+from shoulder_pin.io.csv_table import read_table_csv
+from shoulder_pin.io.motion_files import write_motion_file
+from shoulder_pin.io.storage import read_sto_table
+from shoulder_pin.model.motion import builtin_motion
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _checksums(directory: Path) -> dict[str, str]:
+    """Every file below ``directory`` (hidden ones too) -> its SHA-256."""
+    return {
+        str(p.relative_to(directory)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(directory.rglob("*"))
+        if p.is_file()
+    }
+
+
+def _start(argv: list[str], cwd: Path) -> subprocess.Popen:
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    env = {**os.environ, "PYTHONPATH": path}
+    return subprocess.Popen(
+        [sys.executable, "-u", "-m", "shoulder_pin", *argv],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_for(proc: subprocess.Popen, text: str) -> None:
+    """Read the process's stdout until a line contains ``text`` (it has started computing)."""
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if text in line:
+            return
+    raise AssertionError(f"the process ended without printing {text!r}: {proc.stderr.read()}")
+
+
+# --------------------------------------------------------------------------------------------
+# 1. simulate never writes over its input
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".sto", ".mot"])
+def test_simulating_a_recording_in_its_own_directory_keeps_it(tmp_path, capsys, suffix) -> None:
+    """`simulate trial.X --out <its directory> --sto --force`: the recording is unchanged."""
+    trial = tmp_path / f"trial{suffix}"
+    write_motion_file(trial, builtin_motion("slow-abduction", 40))
+    if suffix == ".csv":  # a CSV recording in degrees, as a user would export it
+        cols, _ = read_sto_table(trial)
+        trial.write_text(
+            "time,elv_angle,shoulder_elv,shoulder_rot\n"
+            + "".join(
+                f"{t},{a},{b},{c}\n"
+                for t, a, b, c in zip(
+                    cols["time"],
+                    cols["elv_angle"],
+                    cols["shoulder_elv"],
+                    cols["shoulder_rot"],
+                    strict=True,
+                )
+            )
+        )
+    before = _checksums(tmp_path)
+    argv = ["simulate", str(trial), "--out", str(tmp_path), "--sto", "--force"]
+    if suffix == ".csv":
+        argv.append("--degrees")
+    assert main(argv) == 0
+    assert main(argv) == 0  # again, over its own results
+    after = _checksums(tmp_path)
+    assert after[trial.name] == before[trial.name]
+    assert sorted(after) == sorted([trial.name, "trial.results.csv", "trial.results.sto"])
+    cols, _ = read_table_csv(tmp_path / "trial.results.csv")
+    assert cols["time_s"].size == 40
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_a_parameter_file_is_never_an_output(tmp_path, capsys) -> None:
+    """`--params` naming the very file simulate would write: refused, the file unchanged."""
+    from shoulder_pin.model.parameters import default_parameters_path
+
+    params = tmp_path / "slow-abduction.results.csv"
+    params.write_bytes(Path(default_parameters_path()).read_bytes())
+    before = _checksums(tmp_path)
+    argv = ["simulate", "slow-abduction", "--frames", "10", "--params", str(params)]
+    code = main([*argv, "--out", str(tmp_path), "--force"])
+    assert code == 2
+    assert "is an input of this run" in capsys.readouterr().err
+    assert _checksums(tmp_path) == before
+
+
+# --------------------------------------------------------------------------------------------
+# 2. a run's set of files is atomic
+# --------------------------------------------------------------------------------------------
+
+FRAMES = 1200
+SIMULATE = ["simulate", "slow-abduction", "--frames", str(FRAMES), "--chunk-frames", "100"]
+
+
+def _run_files(out: Path) -> tuple[float, float]:
+    """The load [kg] recorded in the CSV's and in the .sto's metadata (both must be whole)."""
+    cols, meta = read_table_csv(out / "slow-abduction.results.csv")
+    assert cols["time_s"].size == FRAMES
+    sto, header = read_sto_table(out / "slow-abduction.results.sto")
+    assert sto["time"].size == FRAMES
+    sto_params = json.loads(header["parameters"])
+    return meta["parameters"]["load.mass_kg"], sto_params["load.mass_kg"]
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.7, 2.0, 4.0])
+def test_ctrl_c_at_any_moment_leaves_the_old_files_or_the_new_ones(tmp_path, delay_s) -> None:
+    """SIGINT during `simulate --sto --force` over an earlier run: old files or new, never a mix.
+
+    The earlier run had no load, the new one 1 kg: afterwards both files say the same load, and
+    either every file is byte for byte the old one, or the run completed. Nothing else is left.
+    """
+    out = tmp_path / "out"
+    assert main([*SIMULATE, "--sto", "--out", str(out)]) == 0
+    before = _checksums(out)
+    proc = _start([*SIMULATE, "--sto", "--force", "--load-kg", "1", "--out", str(out)], tmp_path)
+    _wait_for(proc, "simulating")
+    time.sleep(delay_s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    after = _checksums(out)
+    assert "Traceback" not in err
+    if after == before:
+        assert proc.returncode == 130 and "interrupted" in err
+    else:
+        assert sorted(after) == sorted(before)  # the same two files, nothing stale or hidden
+        assert _run_files(out) == (1.0, 1.0)
+
+
+def test_two_runs_into_one_directory_never_mix(tmp_path, capsys) -> None:
+    """A second run into a directory another run is writing: refused at once; the first's files."""
+    out = tmp_path / "out"
+    first = _start([*SIMULATE, "--sto", "--load-kg", "1", "--out", str(out)], tmp_path)
+    _wait_for(first, "simulating")
+    code = main([*SIMULATE, "--sto", "--force", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "another shoulder-pin run is writing into this directory" in err
+    assert first.wait(timeout=300) == 0
+    assert _run_files(out) == (1.0, 1.0)
+    assert sorted(_checksums(out)) == ["slow-abduction.results.csv", "slow-abduction.results.sto"]
+
+
+def test_a_read_only_output_directory_is_reported_before_computing(tmp_path, capsys) -> None:
+    """`--out` a read-only directory: exit 2 naming it, before any computation."""
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        pytest.skip("root writes into read-only directories (see test_output_set for the logic)")
+    out = tmp_path / "ro"
+    out.mkdir()
+    out.chmod(0o555)
+    try:
+        code = main(["simulate", "slow-abduction", "--frames", "10", "--out", str(out)])
+    finally:
+        out.chmod(0o755)
+    captured = capsys.readouterr()
+    assert code == 2 and f"{out}: cannot write into the output directory" in captured.err
+    assert "simulating" not in captured.out
+    assert np.asarray(list(out.iterdir())).size == 0
