@@ -22,7 +22,7 @@ from shoulder_pin.cli import main
 from shoulder_pin.io.csv_table import read_table_csv
 from shoulder_pin.io.motion_files import write_motion_file
 from shoulder_pin.io.storage import read_sto_table
-from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.paper.movements import builtin_motion
 
 ROOT = Path(__file__).resolve().parents[1]
 
