@@ -141,3 +141,21 @@ def test_version_flag(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert shoulder_pin.__version__ in capsys.readouterr().out
+
+
+def test_export_osim_writes_the_current_parameters(tmp_path, capsys):
+    """export-osim writes an .osim with --set applied, and refuses to overwrite without --force."""
+    import xml.etree.ElementTree as ET
+
+    out = tmp_path / "shoulder.osim"
+    assert main(["export-osim", str(out), "--set", "rhythm.scapular_ratio=0.25"]) == 0
+    assert str(out) in capsys.readouterr().out
+    root = ET.parse(out).getroot()
+    coefficients = root.find(".//CoordinateCouplerConstraint/coupled_coordinates_function/*")
+    assert coefficients is not None
+    assert float(coefficients.find("coefficients").text.split()[0]) == 0.25
+    before = out.read_bytes()
+    assert main(["export-osim", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+    assert out.read_bytes() == before
+    assert main(["export-osim", str(tmp_path / "model.xml")]) == 2
