@@ -29,9 +29,9 @@ from shoulder_pin.io.opensim_model import (
 )
 from shoulder_pin.model.kinematics import humerus_rotation
 from shoulder_pin.model.moment_arms import moment_arms
-from shoulder_pin.model.motion import builtin_motion
 from shoulder_pin.model.muscle_paths import insertions_fixed, muscle_paths, origins_fixed
 from shoulder_pin.model.parameters import load_parameters
+from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze
 
 if os.environ.get("CI"):
