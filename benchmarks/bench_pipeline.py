@@ -1,6 +1,7 @@
 """Benchmark: the batched pipeline against the per-frame reference (shoulder_pin.bench.benchmark).
 
-Run: ``python benchmarks/bench_pipeline.py [--frames 20000] [--naive-frames N] [--solver piqp]``.
+Run: ``python benchmarks/bench_pipeline.py [--frames 20000] [--naive-frames N]
+[--solver auto|piqp]``.
 The last line printed is ``frames_per_s=<batched> ratio=<batched/naive>``.
 """
 
@@ -17,7 +18,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=20_000)
     parser.add_argument("--naive-frames", type=int, default=None)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--solver", default="piqp", choices=("piqp", "active-set"))
+    parser.add_argument("--solver", default="auto", choices=("auto", "piqp"))
     args = parser.parse_args()
     for line in run_benchmark(
         args.frames, naive_frames=args.naive_frames, repeats=args.repeats, solver=args.solver

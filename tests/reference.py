@@ -1,52 +1,111 @@
 """Independent reference computations used by several test modules (no shoulder_pin solver inside).
 
-- :func:`brute_force_qp`: the direct recruitment QP min F^T E F s.t. A F = b, lo <= F <= hi,
-  solved by enumerating every face of the box (each force free, at its lower or at its upper
-  bound). On each face the minimizer is the weighted minimum-norm solution of the face's equality
-  system; the optimum is the cheapest face minimizer that is feasible. Exact, slow, independent.
+- :func:`reference_qp`: the direct recruitment QP min F^T E F s.t. A F = b, lo <= F <= hi (and
+  optional rows G F <= h), solved per frame by Clarabel, an interior-point conic solver: it shares
+  no code and no algorithm with the engine (closed-form faces, active-set methods, PIQP's
+  proximal interior point on the null-space QP), and it is given the direct problem, not the
+  paper's two-step one. Variables are scaled to u = F / F_max so that the solver's tolerances are
+  relative to the forces.
 - :func:`sweep`: scapular-plane abduction poses.
 """
 
 from __future__ import annotations
 
-import itertools
-
+import clarabel
 import numpy as np
+from scipy import sparse
 
 
-def brute_force_qp(
-    A: np.ndarray, b: np.ndarray, e: np.ndarray, lo: np.ndarray, hi: np.ndarray, tol: float = 1e-7
+def _settings(equilibrate: bool) -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.max_iter = 400
+    s.tol_gap_abs = 1e-13
+    s.tol_gap_rel = 1e-13
+    s.tol_feas = 1e-13
+    s.tol_ktratio = 1e-10
+    s.tol_infeas_abs = 1e-12
+    s.tol_infeas_rel = 1e-12
+    s.equilibrate_enable = equilibrate
+    return s
+
+
+# Formulations tried in turn until Clarabel reports the full-accuracy status: variable scaling
+# (F = d u) and Clarabel's equilibration. 'Almost solved' (its reduced tolerances, about 1e-5
+# relative) is never taken as an answer: some frames at a vertex stop there in one formulation
+# and solve in another.
+_VARIANTS = (("sqrt_e", False), ("f_max", True), ("one", False), ("f_max", False))
+
+
+def _one_frame(A, b, e, lo, hi, G, h, scaling, equilibrate):
+    k, m = A.shape
+    d = {"sqrt_e": 1.0 / np.sqrt(e), "f_max": np.maximum(np.abs(hi), 1.0), "one": np.ones(m)}[
+        scaling
+    ]
+    Pd = 2.0 * e * d * d
+    P = sparse.csc_matrix(np.diag(Pd / Pd.max()))
+    rows = [A * d, np.eye(m), -np.eye(m)]
+    rhs = [b, hi / d, -lo / d]
+    if G is not None and G.shape[0]:
+        rows.append(G * d)
+        rhs.append(h)
+    Mat = sparse.csc_matrix(np.concatenate(rows))
+    cones = [clarabel.ZeroConeT(k), clarabel.NonnegativeConeT(Mat.shape[0] - k)]
+    solver = clarabel.DefaultSolver(
+        P, np.zeros(m), Mat, np.concatenate(rhs), cones, _settings(equilibrate)
+    )
+    out = solver.solve()
+    return out.status, np.asarray(out.x) * d
+
+
+def reference_qp(
+    A: np.ndarray,
+    b: np.ndarray,
+    e: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    G: np.ndarray | None = None,
+    h: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Global optimum per frame by face enumeration.
+    """Global optimum per frame by Clarabel on the direct QP.
 
     Args:
-        A: (n, 3, m); b: (n, 3); e, lo, hi: (m,).
-        tol: feasibility tolerance on A F = b [N m] and on the bounds [N].
+        A: (n, k, m); b: (n, k); e, lo, hi: (m,) or (n, m); G: (n, p, m) or None; h: (n, p).
 
     Returns:
-        F (n, m) (NaN where no face is feasible) and feasible (n,) bool.
+        F (n, m) (NaN where Clarabel proves the frame infeasible) and feasible (n,) bool.
+
+    Raises:
+        RuntimeError: Clarabel neither solves a frame to full accuracy nor proves it infeasible
+            in any formulation (the reference cannot judge it).
     """
     n, _, m = A.shape
-    best = np.full(n, np.inf)
-    F_best = np.full((n, m), np.nan)
-    s = 1.0 / np.sqrt(e)
-    for states in itertools.product((0, 1, 2), repeat=m):  # 0 free, 1 at lo, 2 at hi
-        st = np.array(states)
-        free = st == 0
-        fixed = np.where(st == 1, lo, np.where(st == 2, hi, 0.0))
-        rhs = b - A @ fixed
-        F = np.broadcast_to(fixed, (n, m)).copy()
-        if free.any():
-            Af = A[:, :, free] * s[free]  # scaled variables g = F / s
-            g = np.einsum("nij,nj->ni", np.linalg.pinv(Af, rcond=1e-12), rhs)
-            F[:, free] = g * s[free]
-        res = np.max(np.abs(np.einsum("nim,nm->ni", A, F) - b), axis=1)
-        ok = (res <= tol) & np.all((F >= lo - tol) & (F <= hi + tol), axis=1)
-        cost = np.sum(e * F * F, axis=1)
-        better = ok & (cost < best)
-        best[better] = cost[better]
-        F_best[better] = F[better]
-    return F_best, np.isfinite(best)
+    e, lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n, m)) for x in (e, lo, hi))
+    F = np.full((n, m), np.nan)
+    feasible = np.zeros(n, dtype=bool)
+    for j in range(n):
+        seen = []
+        for scaling, equilibrate in _VARIANTS:
+            status, x = _one_frame(
+                A[j],
+                b[j],
+                e[j],
+                lo[j],
+                hi[j],
+                None if G is None else G[j],
+                None if h is None else h[j],
+                scaling,
+                equilibrate,
+            )
+            seen.append(str(status))
+            if status == clarabel.SolverStatus.Solved:
+                F[j], feasible[j] = x, True
+                break
+            if status == clarabel.SolverStatus.PrimalInfeasible:
+                break
+        else:
+            raise RuntimeError(f"frame {j}: Clarabel could not judge it ({', '.join(seen)})")
+    return F, feasible
 
 
 def sweep(elevation_deg: np.ndarray) -> np.ndarray:
@@ -54,3 +113,29 @@ def sweep(elevation_deg: np.ndarray) -> np.ndarray:
     q = np.zeros((len(elevation_deg), 3))
     q[:, 1] = -np.radians(elevation_deg)
     return q
+
+
+def assert_matches_reference(A, b, e, lo, hi, F, status, tol_N=1e-6, G=None, h=None) -> int:
+    """Check forces and statuses against :func:`reference_qp`; returns the frames compared.
+
+    Solved frames are exactly Clarabel's feasible frames, and there F equals Clarabel's optimum
+    to ``tol_N``, except where Clarabel stopped short of the optimum: where F (checked feasible
+    here) costs less than Clarabel's answer, Clarabel's is not the optimum (the QP is strictly
+    convex), which happens at vertices without strict complementarity (e.g. b = 0 with F = 0).
+    Such frames may be at most 2 % of them.
+    """
+    F_ref, feasible = reference_qp(A, b, e, lo, hi, G, h)
+    solved = np.asarray(status) == "solved"
+    assert np.array_equal(feasible, solved), np.flatnonzero(feasible != solved)
+    n, _, m = A.shape
+    e = np.broadcast_to(np.asarray(e, dtype=float), (n, m))
+    d = np.max(np.abs(F - F_ref), axis=1)
+    far = solved & ~(d <= tol_N)
+    if far.any():
+        res = np.max(np.abs(np.einsum("nkm,nm->nk", A[far], F[far]) - b[far]), axis=1)
+        assert np.all(res <= 1e-8 * (1.0 + np.abs(b[far]).max(axis=1)))
+        cost = np.sum(e[far] * F[far] ** 2, axis=1)
+        cost_ref = np.sum(e[far] * F_ref[far] ** 2, axis=1)
+        assert np.all(cost < cost_ref), (np.flatnonzero(far), d[far])
+        assert far.sum() <= max(1, 0.02 * solved.sum())
+    return int(solved.sum())

@@ -17,7 +17,6 @@ MAX_MODULE_LINES = 450
 # module split below the limit fails here until it is taken off this list).
 NOT_YET_SPLIT = {
     "io/motion_files.py",
-    "solve/recruitment.py",
 }
 
 # Room of a module: its first dotted part below shoulder_pin ("model", "solve", ..., or a top-level

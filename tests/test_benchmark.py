@@ -29,13 +29,14 @@ def test_batched_equals_naive_forces_and_statuses(params, arm):
     assert np.max(np.abs(res.R - ref.R)) < 1e-5
 
 
-def test_active_set_solver_agrees_with_piqp(params, arm):
-    """solver='active-set' gives the PIQP path's forces and statuses in the body form."""
+def test_piqp_path_agrees_with_the_default_path(params, arm):
+    """solver='piqp' (PIQP on every QP frame) gives the default path's forces and statuses."""
     part = motion_slice(_motion(), 2400, 2700)
     a = analyze(part, params, arm=arm)
-    b = analyze(part, params, arm=arm, options=RecruitmentOptions(solver="active-set"))
+    b = analyze(part, params, arm=arm, options=RecruitmentOptions(solver="piqp"))
     assert np.array_equal(a.status, b.status)
     assert np.max(np.abs(a.F - b.F)) < 1e-6
+    assert b.recruitment.n_qp > 0 and a.recruitment.n_qp < b.recruitment.n_qp
 
 
 def test_chunked_equals_unchunked(params, arm, tmp_path):

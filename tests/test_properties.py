@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from reference import brute_force_qp
+from reference import reference_qp
 
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
@@ -200,10 +200,10 @@ def test_random_feasible_recruitment_is_solved_and_optimal(seed, p_lo, p_hi, sha
     b = np.einsum("nim,nm->ni", A, F_star)
     e = rng.uniform(5, 15, m) ** -exponent
     rec = recruit(A, b, e, lo, hi)
-    F_ref, feasible = brute_force_qp(A, b, e, lo, hi)
+    F_ref, feasible = reference_qp(A, b, e, lo, hi)
     assert feasible.all()
     solved = rec.status == SOLVED
-    assert solved.all()  # degenerate ones too: exhaustive search + LP certificate
+    assert solved.all()  # degenerate ones too: the exact active-set method
     assert np.all(np.isfinite(rec.F))
     assert np.max(np.abs(rec.F[solved] - F_ref[solved]), initial=0.0) <= 1e-6 * hi.max()
     assert np.max(np.abs(rec.residual[solved]), initial=0.0) <= 1e-6
@@ -221,6 +221,6 @@ def test_single_point_feasible_set_is_solved():
     F_star[at_hi] = np.broadcast_to(hi, (n, m))[at_hi]
     b = np.einsum("nim,nm->ni", A, F_star)
     rec = recruit(A[2:4], b[2:4], np.ones(m), lo, hi)
-    F_ref, _ = brute_force_qp(A[2:4], b[2:4], np.ones(m), lo, hi)
-    assert np.max(np.abs(rec.F - F_ref)) < 1e-3  # the forces are right ...
-    assert np.all(rec.status == SOLVED)  # ... but the status says 'failed'
+    F_ref, _ = reference_qp(A[2:4], b[2:4], np.ones(m), lo, hi)
+    assert np.max(np.abs(rec.F - F_ref)) < 1e-6 * hi.max()
+    assert np.all(rec.status == SOLVED)

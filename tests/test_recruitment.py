@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference import brute_force_qp
+from reference import assert_matches_reference, reference_qp
 
 from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
@@ -36,12 +36,13 @@ def movement(request, params):
 
 
 def test_two_step_equals_direct_qp_on_the_movements(movement):
-    """On every frame of the four movements, the two-step F equals the direct QP's to 1e-6 N."""
-    A, b, e, lo, hi = _problem(movement)
-    F_ref, feasible = brute_force_qp(A, b, e, lo, hi)
+    """On every frame of the four movements, F equals the independent direct QP's to 1e-6 N.
+
+    The reference (Clarabel, an interior-point solver on the direct problem) shares no code and
+    no algorithm with the engine; the feasible frames are exactly the solved ones.
+    """
     rec = movement.recruitment
-    assert np.array_equal(feasible, rec.status == SOLVED)
-    assert np.max(np.abs(rec.F[feasible] - F_ref[feasible])) < 1e-6
+    assert assert_matches_reference(*_problem(movement), rec.F, rec.status) > 0
 
 
 def test_solved_frames_meet_the_moment_and_the_bounds(movement):
@@ -97,10 +98,8 @@ def test_random_feasible_problems_match_the_direct_qp():
     b = np.einsum("nim,nm->ni", A, F_star)
     e = 1 / rng.uniform(5, 15, m) ** 2
     rec = recruit(A, b, e, lo, hi)
-    F_ref, feasible = brute_force_qp(A, b, e, lo, hi)
-    assert feasible.all()
     assert np.all(rec.status == SOLVED)
-    assert np.max(np.abs(rec.F - F_ref)) < 1e-6
+    assert assert_matches_reference(A, b, e, lo, hi, rec.F, rec.status) == n
     _check_kkt(A, b, e, lo, hi, rec)
 
 
@@ -185,25 +184,24 @@ def test_degenerate_frames_are_exact(params):
     assert np.all(np.linalg.matrix_rank(active, tol=1e-9) == 2)
     assert np.all(res.status[deg] == SOLVED)
     A, b, e_, lo, hi = _problem(res)
-    F_ref, ok = brute_force_qp(A[deg], b[deg], e_, lo, hi)
+    F_ref, ok = reference_qp(A[deg], b[deg], e_, lo, hi)
     assert ok.all()
     assert np.max(np.abs(res.F[deg] - F_ref)) < 1e-6
 
 
 def test_least_violation_matches_bounded_least_squares():
-    """The closed-form least moment violation equals SciPy's BVLS residual where it is verified."""
+    """The least moment violation (facet candidates, else BVLS) equals SciPy's BVLS residual."""
     from scipy.optimize import lsq_linear
 
-    from shoulder_pin.solve.recruitment import least_violation
+    from shoulder_pin.solve.least_violation import least_violation
 
     rng = np.random.default_rng(21)
     n, m = 60, 6
     A = rng.normal(scale=0.02, size=(n, 3, m))
     lo, hi = np.zeros(m), rng.uniform(100, 600, m)
     b = rng.normal(scale=40.0, size=(n, 3))  # mostly out of reach
-    F, _, verified = least_violation(A, b, lo, hi)
-    assert verified.sum() >= n // 2
-    for k in np.flatnonzero(verified):
+    F, _ = least_violation(A, b, np.tile(lo, (n, 1)), np.tile(hi, (n, 1)))
+    for k in range(n):
         ref = lsq_linear(A[k], b[k], bounds=(lo, hi), method="bvls", tol=1e-14)
         ours = np.linalg.norm(A[k] @ F[k] - b[k])
         assert ours == pytest.approx(np.linalg.norm(ref.fun), rel=1e-9, abs=1e-12)

@@ -41,7 +41,7 @@ def run_benchmark(
     *,
     naive_frames: int | None = None,
     repeats: int = 3,
-    solver: str = "piqp",
+    solver: str = "auto",
 ) -> list[str]:
     """Time both pipelines on the slow abduction with conjunct rotation; return the report.
 
@@ -50,7 +50,8 @@ def run_benchmark(
         naive_frames: run the per-frame reference on the first this many frames only (its rate
             is then extrapolated, and the report says so); None: all frames.
         repeats: the batched pipeline's time is the best of this many runs.
-        solver: the batched pipeline's recruitment solver (see ``recruitment.SOLVERS``).
+        solver: the batched pipeline's recruitment solver
+            (see ``shoulder_pin.solve.problem.SOLVERS``).
     """
     params = load_parameters()
     arm = ArmModel(params)

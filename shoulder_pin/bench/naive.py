@@ -2,8 +2,9 @@
 
 One frame at a time through the same per-frame math: spherical RNEA, Pinocchio's centre of mass,
 the muscle paths (side kept from the previous frame), the moment arms, then PIQP on the
-null-space QP of EVERY frame (no pseudo-inverse shortcut), the same dual polish and KKT check,
-BVLS for the frames it does not verify, and the joint reaction. Body formulation (M = B F) only.
+null-space QP of EVERY frame (no pseudo-inverse shortcut), polished on PIQP's active set and
+KKT-checked, the engine (``solver="piqp"``) for the frames that does not verify, and the joint
+reaction. Body formulation (M = B F) only.
 It is slow on purpose (plain Python loop) and used by the benchmark and its test.
 """
 
@@ -12,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.joint_reaction import joint_reaction
@@ -20,16 +20,18 @@ from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters
-from shoulder_pin.solve.recruitment import (
-    FAILED,
-    INFEASIBLE,
-    SOLVED,
-    NullSpaceQP,
-    RecruitmentOptions,
-    _multipliers_from_primal,
-    dual_newton,
-    weighted_pseudo_inverse,
+from shoulder_pin.solve.certify import kkt_conditions
+from shoulder_pin.solve.linalg import (
+    FREE,
+    LOWER,
+    UPPER,
+    Scaled,
+    face_solution,
+    pseudo_inverse_solution,
 )
+from shoulder_pin.solve.piqp_qp import NullSpaceQP
+from shoulder_pin.solve.problem import SOLVED, RecruitmentOptions, RecruitmentProblem
+from shoulder_pin.solve.recruitment import solve
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -55,33 +57,31 @@ def recruit_frame(
     qp: NullSpaceQP,
     opt: RecruitmentOptions,
 ) -> tuple[np.ndarray, str]:
-    """One frame: PIQP on the null-space QP, polish, else BVLS feasibility. Returns (F, status)."""
-    tol = opt.residual_tol_Nm + opt.residual_tol_rel * np.max(np.abs(b))
-    A_plus, N_full, rank = weighted_pseudo_inverse(A[None], e, opt.rank_rtol)
-    F0 = A_plus[0] @ b
-    r = int(rank[0])
-    N = N_full[0][:, r:]
-    mu, name = qp.solve(N / hi[:, None], (lo - F0) / hi, (hi - F0) / hi)
-    F_qp = np.clip(F0 + N @ mu, lo, hi)
+    """One frame: PIQP on the null-space QP, polished on its active set and KKT-checked.
+
+    A frame that this does not verify goes to the engine (``solver="piqp"``), whose certifier
+    decides. Returns (F, status).
+    """
+    problem = RecruitmentProblem.create(A[None], b[None], e, lo, hi)
+    sc = Scaled(problem)
+    F0, _, _ = pseudo_inverse_solution(sc, opt.rank_rtol)
+    s = sc.s[0]
+    _, S, Vt = np.linalg.svd(sc.A[0])
+    r = int(np.sum(S > np.sqrt(opt.rank_rtol) * S[0]))
+    N = Vt[r:].T * s[:, None]  # E-orthonormal null-space basis (per-frame SVD: the naive way)
+    name = ""
+    if N.shape[1] == qp.n_var:
+        mu, name = qp.solve(N / hi[:, None], (lo - F0[0]) / hi, (hi - F0[0]) / hi)
+        F_qp = np.clip(F0[0] + N @ mu, lo, hi)
     if name == "PIQP_SOLVED":
-        lam0 = _multipliers_from_primal(A[None], e, lo, hi, F_qp[None], 1e-6 * hi)
-        F, _, conv = dual_newton(
-            A[None], b[None], e, lo, hi, lam0, np.array([tol]), opt.newton_max_iter
-        )
-        if conv[0]:
-            return F[0], SOLVED
-    fit = lsq_linear(A, b, bounds=(lo, hi), method="bvls", tol=1e-14, lsmr_tol=None)
-    b_star = A @ fit.x
-    feasible = np.max(np.abs(b_star - b)) <= tol
-    target = b if feasible else b_star
-    ntol = tol if feasible else max(tol, 1e-9 * (1.0 + np.abs(target).max()))
-    F, _, conv = dual_newton(
-        A[None], target[None], e, lo, hi, np.zeros((1, A.shape[0])), np.array([ntol]), 200
-    )
-    best = F[0] if conv[0] else fit.x
-    if feasible:
-        return best, SOLVED if conv[0] else FAILED
-    return best, INFEASIBLE
+        tol = 1e-6 * np.maximum(hi, 1.0)
+        state = np.where(F_qp <= lo + tol, LOWER, np.where(F_qp >= hi - tol, UPPER, FREE))
+        F, lam, eta = face_solution(sc, state[None], None, opt.rank_rtol)
+        ok, _, _ = kkt_conditions(problem, F, lam, eta, opt)
+        if ok[0]:
+            return F[0], SOLVED.value
+    rec = solve(problem, dataclasses.replace(opt, solver="piqp"))
+    return rec.F[0], str(rec.status[0])
 
 
 def analyze_naive(
@@ -99,7 +99,7 @@ def analyze_naive(
     F = np.empty((n, m))
     R = np.empty((n, 3))
     status = np.empty(n, dtype=object)
-    qp = NullSpaceQP(3, m, opt.piqp_max_iter)
+    qp = NullSpaceQP(m - 3, m, opt.piqp_max_iter)
     state = None
     for k in range(n):
         q, qd, qdd = motion.q[k], motion.qd[k], motion.qdd[k]

@@ -12,7 +12,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmark the batched pipeline against the per-frame loop")
     p.add_argument("--frames", type=int, default=20_000, help="frames (default: 20000)")
     p.add_argument("--naive-frames", type=int, default=None, help="frames for the naive loop")
-    p.add_argument("--solver", default="piqp", choices=("piqp", "active-set"))
+    p.add_argument("--solver", default="auto", choices=("auto", "piqp"))
     p.set_defaults(func=run)
 
 

@@ -1,0 +1,205 @@
+"""The recruitment engine: proposers in order, one certifier for every frame's status.
+
+:func:`solve` runs on a :class:`~shoulder_pin.solve.problem.RecruitmentProblem` batch:
+
+1. the weighted pseudo-inverse F0 of Eq. 8-9 (closed form, batched); where F0 is within the
+   bounds (and meets G F <= h) it is the optimum;
+2. ``solver="auto"``: batched active-set predictions (:mod:`shoulder_pin.solve.predict`): the
+   pseudo-inverse's violated bounds, the active set of the nearest solved frame (consecutive
+   frames of a movement almost always share it) and primal-dual corrections, each solved in
+   closed form on its face and checked in batch;
+3. the least moment violation (:mod:`shoulder_pin.solve.least_violation`) of the frames left,
+   whose residual direction is the Farkas certificate of the infeasible ones;
+4. PIQP on the paper's null-space QP (:mod:`shoulder_pin.solve.piqp_qp`), polished on the active
+   set PIQP found; with ``solver="piqp"`` on every frame that step 1 did not solve, before 2-3;
+5. the exact active-set method (:mod:`shoulder_pin.solve.exact`) for any frame left.
+
+Proposers only propose; :func:`shoulder_pin.solve.certify.certify` sets every status at the end.
+An infeasible frame's F is the best effort: the least moment violation and, among the forces
+that reach it, the least cost (with extra rows G: the least L1 violation of :func:`phase_one`).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from shoulder_pin.solve.certify import certify, farkas_conditions, kkt_conditions
+from shoulder_pin.solve.exact import phase_one, primal_active_set
+from shoulder_pin.solve.least_violation import least_violation
+from shoulder_pin.solve.linalg import FREE, LOWER, UPPER, Scaled, pseudo_inverse_solution
+from shoulder_pin.solve.piqp_qp import piqp_null_space
+from shoulder_pin.solve.predict import Candidates, face_states, predict
+from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
+from shoulder_pin.solve.result import Recruitment
+
+logger = logging.getLogger(__name__)
+
+
+def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None) -> Recruitment:
+    """Solve a batch of recruitment problems; every status is set by the certifier.
+
+    Args:
+        problem: the batch (see :class:`~shoulder_pin.solve.problem.RecruitmentProblem`).
+        options: tolerances and solver (default :class:`RecruitmentOptions`).
+
+    Returns:
+        Forces, statuses, multipliers, certificates and diagnostics (:class:`Recruitment`).
+    """
+    opt = options or RecruitmentOptions()
+    sc = Scaled(problem)
+    n, k, m, p = problem.n, problem.k, problem.m, problem.p
+    F0, lam0, rank = pseudo_inverse_solution(sc, opt.rank_rtol)
+    cand = Candidates.empty(n, k, m, p)
+    lo, hi = problem.lower, problem.upper
+    btol = opt.bound_tol_N
+    state0 = np.where(F0 < lo - btol, LOWER, np.where(F0 > hi + btol, UPPER, FREE))
+    rows0 = (
+        np.einsum("npm,nm->np", problem.G, F0) - problem.h > opt.inequality_tol
+        if p
+        else np.zeros((n, 0), dtype=bool)
+    )
+    inside = np.flatnonzero(np.all(state0 == FREE, axis=1) & ~np.any(rows0, axis=1))
+    cand.offer(
+        problem,
+        inside,
+        np.clip(F0[inside], lo[inside], hi[inside]),
+        lam0[inside],
+        np.zeros((inside.size, p)),
+        "pseudo-inverse",
+        opt,
+    )
+    piqp_status = np.full(n, "", dtype=object)
+    piqp_diff = np.zeros(n)
+    proven = np.zeros(n, dtype=bool)  # infeasibility proven by a Farkas certificate
+    F_ls = np.full((n, m), np.nan)
+    unique = np.zeros(n, dtype=bool)
+
+    def run_piqp(rows: np.ndarray) -> None:
+        if rows.size == 0:
+            return
+        F_qp, names = piqp_null_space(sc.take(rows), F0[rows], opt.piqp_max_iter)
+        piqp_status[rows] = names
+        st, act = face_states(problem.take(rows), F_qp, 1e-6 * np.maximum(hi[rows], 1.0), opt)
+        predict(problem, sc, rows, st, act, cand, opt, first="qp", later="qp", neighbours=False)
+        got = rows[cand.solved[rows]]
+        piqp_diff[got] = np.max(np.abs(F_qp[cand.solved[rows]] - cand.F[got]), axis=1)
+        cand.F[rows[~cand.solved[rows]]] = F_qp[~cand.solved[rows]]
+
+    def screen(rows: np.ndarray) -> None:
+        """Least violation of the given frames (bounds only); proven-infeasible ones marked."""
+        if rows.size == 0 or p:
+            return
+        sub = problem.take(rows)
+        F_ls[rows], unique[rows] = least_violation(sub.A, sub.b, sub.lower, sub.upper)
+        y = sub.b - np.einsum("nkm,nm->nk", sub.A, F_ls[rows])
+        ok, _ = farkas_conditions(sub, F_ls[rows], y, None, opt)
+        proven[rows[ok]] = True
+        cand.farkas_y[rows[ok]] = y[ok]
+
+    todo = np.flatnonzero(~cand.solved)
+    if opt.solver == "piqp":
+        run_piqp(todo)
+    else:
+        predict(problem, sc, todo, state0[todo], rows0[todo], cand, opt, first="predicted")
+    screen(np.flatnonzero(~cand.solved))
+    rest = np.flatnonzero(~cand.solved & ~proven)
+    if opt.solver != "piqp" and rest.size:
+        run_piqp(rest)
+    _exact(problem, sc, np.flatnonzero(~cand.solved & ~proven), F_ls, proven, cand, opt)
+    _best_effort(problem, sc, np.flatnonzero(proven), F_ls, unique, cand, opt)
+    cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)
+    solved = cert.kkt_ok
+    method = np.where(solved | cert.farkas_ok, cand.method, "none")
+    method[cert.farkas_ok] = "best-effort"
+    n_bad = int(np.sum(cert.status == "failed"))
+    if n_bad:
+        logger.debug("%d frame(s) not verified", n_bad)
+    return Recruitment(
+        F=cand.F,
+        status=cert.status,
+        method=method.astype(str),
+        residual=cert.residual,
+        multipliers=np.where(solved[:, None], cand.lam, np.nan),
+        inequality_multipliers=np.where(solved[:, None], cand.eta, np.nan),
+        farkas_y=np.where(cert.farkas_ok[:, None], cand.farkas_y, np.nan),
+        farkas_z=np.where(cert.farkas_ok[:, None], cand.farkas_z, np.nan),
+        F0=F0,
+        rank=rank,
+        piqp_status=piqp_status.astype(str),
+        piqp_max_abs_diff_N=piqp_diff,
+        problem=problem,
+    )
+
+
+def _exact(problem, sc, rows, F_ls, proven, cand, opt) -> None:
+    """The exact active-set method on each frame left (feasible start or a Farkas proof)."""
+    tol = problem.residual_tol(opt)
+    for j in rows:
+        A, b, lo, hi = problem.A[j], problem.b[j], problem.lower[j], problem.upper[j]
+        G, h = problem.G[j], problem.h[j]
+        if problem.p == 0:
+            if not np.all(np.isfinite(F_ls[j])):
+                F_ls[j] = least_violation(A[None], b[None], lo[None], hi[None])[0][0]
+            start, gap = F_ls[j], np.max(np.abs(A @ F_ls[j] - b))
+            y = z = None
+        else:
+            start, gap, y, z = phase_one(A, b, lo, hi, G, h)
+        if gap > tol[j]:
+            if y is not None and np.all(np.isfinite(y)):
+                sub = problem.take([j])
+                ok, _ = farkas_conditions(sub, start[None], y[None], z[None], opt)
+                if ok[0]:
+                    proven[j] = True
+                    cand.farkas_y[j], cand.farkas_z[j] = y, z
+                    cand.F[j] = start
+            continue
+        s = sc.s[j]
+        x, lam, eta, done = primal_active_set(
+            sc.A[j], b, sc.lo[j], sc.hi[j], sc.G[j], h, start / s, opt.exact_max_iter
+        )
+        if done:
+            cand.offer(problem, np.array([j]), (x * s)[None], lam[None], eta[None], "exact", opt)
+        if not cand.solved[j]:
+            cand.F[j] = np.clip(x * s, lo, hi) if np.all(np.isfinite(x)) else start
+
+
+def _best_effort(problem, sc, rows, F_ls, unique, cand, opt) -> None:
+    """Infeasible frames: the least-cost force among those of least violation (bounds only)."""
+    if rows.size == 0 or problem.p:
+        return
+    cand.F[rows] = F_ls[rows]
+    cand.method[rows] = "best-effort"
+    multi = rows[~unique[rows]]
+    if multi.size == 0:
+        return
+    b_star = np.einsum("nkm,nm->nk", problem.A[multi], F_ls[multi])
+    sub = problem.take(multi).with_b(b_star)
+    inner = Candidates.empty(multi.size, problem.k, problem.m, problem.p)
+    st, act = face_states(sub, F_ls[multi], opt.bound_tol_N, opt)
+    sub_sc = Scaled(sub)
+    predict(sub, sub_sc, np.arange(multi.size), st, act, inner, opt, first="best-effort")
+    for i in np.flatnonzero(~inner.solved):
+        x, lam, eta, done = primal_active_set(
+            sub_sc.A[i],
+            b_star[i],
+            sub_sc.lo[i],
+            sub_sc.hi[i],
+            sub_sc.G[i],
+            sub_sc.h[i],
+            F_ls[multi[i]] / sub_sc.s[i],
+            opt.exact_max_iter,
+        )
+        if done:
+            inner.offer(
+                sub,
+                np.array([i]),
+                (x * sub_sc.s[i])[None],
+                lam[None],
+                eta[None],
+                "best-effort",
+                opt,
+            )
+    ok, _, _ = kkt_conditions(sub, inner.F, inner.lam, inner.eta, opt)
+    cand.F[multi[ok]] = inner.F[ok]
