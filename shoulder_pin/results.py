@@ -154,7 +154,7 @@ class Results:
         for i, axis in enumerate("xyz"):
             cols[f"M_{axis}_Nm"] = self.M[:, i]
         cols["residual_Nm"] = self.recruitment.residual_norm_Nm
-        cols["method"] = self.recruitment.method.astype(str)
+        cols["method"] = self.recruitment.solution_kind
         cols["constraint_form"] = self.constraint_form.astype(str)
         for m, name in enumerate(names):
             cols[f"L_{name}_mm"] = 1e3 * self.lengths_m[:, m]

@@ -73,6 +73,17 @@ class Recruitment:
         return int(np.sum(self.piqp_status != ""))
 
     @property
+    def solution_kind(self) -> np.ndarray:
+        """What F is, per frame, whatever proposed it (the same for any batching or solver).
+
+        ``pseudo-inverse`` (F0 within the bounds), ``qp`` (the QP optimum), ``best-effort``
+        (infeasible frame) or ``none`` (not verified); shape (n,).
+        """
+        kind = np.where(self.method == "pseudo-inverse", "pseudo-inverse", "qp")
+        kind = np.where(self.method == "best-effort", "best-effort", kind)
+        return np.where(self.method == "none", "none", kind)
+
+    @property
     def residual_norm_Nm(self) -> np.ndarray:
         """|A F - b| per frame, shape (n,) [N m]."""
         return np.linalg.norm(self.residual, axis=-1)
