@@ -181,3 +181,89 @@ def test_a_read_only_output_directory_is_reported_before_computing(tmp_path, cap
     assert code == 2 and f"{out}: cannot write into the output directory" in captured.err
     assert "simulating" not in captured.out
     assert np.asarray(list(out.iterdir())).size == 0
+
+
+REPRODUCE = ["reproduce", "--frames", "12", "--sensitivity-frames", "4"]
+
+
+def _reproduce_state(out: Path) -> dict:
+    """summary.json of a reproduction, checked whole: every table has the summary's frames."""
+    summary = json.loads((out / "summary.json").read_text())
+    for name in ("slow-abduction", "fast-abduction"):
+        cols, _ = read_table_csv(out / f"{name}.csv")
+        assert cols["time_s"].size == summary["parameters"]["n_frames"]
+    return summary
+
+
+@pytest.mark.parametrize("after", ["[ 2]", "figures"])
+def test_ctrl_c_during_reproduce_leaves_the_old_reproduction(tmp_path, after) -> None:
+    """Ctrl-C during `reproduce --force` over an earlier one: every file is the earlier one's."""
+    out = tmp_path / "out"
+    assert main([*REPRODUCE, "--out", str(out)]) == 0
+    before = _checksums(out)
+    proc = _start([*REPRODUCE, "--frames", "16", "--force", "--out", str(out)], tmp_path)
+    _wait_for(proc, after)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    after_sums = _checksums(out)
+    assert "Traceback" not in err
+    if after_sums != before:  # it had finished: then everything is the new run's
+        assert sorted(after_sums) == sorted(before)
+        assert _reproduce_state(out)["parameters"]["n_frames"] == 16
+    else:
+        assert proc.returncode == 130
+
+
+def test_two_reproductions_into_one_directory_never_mix(tmp_path, capsys) -> None:
+    """`reproduce --force` while another writes the same directory: refused; one run's files."""
+    out = tmp_path / "out"
+    first = _start([*REPRODUCE, "--frames", "16", "--out", str(out)], tmp_path)
+    _wait_for(first, "[ 1]")
+    code = main([*REPRODUCE, "--force", "--set", "body.weight_N=700", "--out", str(out)])
+    assert code == 2 and "another shoulder-pin run is writing into" in capsys.readouterr().err
+    assert first.wait(timeout=300) == 0
+    summary = _reproduce_state(out)
+    assert summary["parameters"]["n_frames"] == 16
+    assert summary["parameters"]["body.weight_N"] != 700
+
+
+def test_reproduce_without_matplotlib_leaves_no_stale_figure(tmp_path, capsys, monkeypatch):
+    """`reproduce --force` without matplotlib over a run with figures: the old figures go.
+
+    The report then says it has no figures instead of listing the old ones.
+    """
+    import importlib.util
+
+    out = tmp_path / "out"
+    assert main([*REPRODUCE, "--out", str(out)]) == 0
+    assert (out / "forces.png").exists()
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name)
+    )
+    assert main([*REPRODUCE, "--force", "--out", str(out)]) == 0
+    assert not list(out.glob("*.png"))
+    report = (out / "report.md").read_text()
+    assert "No figures" in report and "forces.png" not in report
+    assert "no figures" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------------------------
+# 3. no traceback on any input the CLI accepts
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--frames", "2", "--sensitivity-frames", "2"],
+        ["--frames", "12", "--sensitivity-frames", "2", "--set", "recruitment.fick_k_N_per_cm2=8"],
+    ],
+    ids=["frames-2", "fick-k-8"],
+)
+def test_reproduce_on_few_frames_or_weak_muscles_ends_in_results(tmp_path, capsys, extra):
+    """`reproduce --frames 2` or with weak muscles: results (checks not evaluated), no crash."""
+    assert main(["reproduce", *extra, "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert all(c["passed"] in (True, False, None) for c in summary["qualitative"])
+    assert "Traceback" not in capsys.readouterr().err

@@ -28,10 +28,11 @@ def report_infeasible(summary: dict, label: str, strict: bool) -> int:
     tail = "; exit code 3 (--strict)" if strict else ""
     if n_inf:
         lo, hi = summary["infeasible_elevation_range_deg"]
+        elevation = f"{lo:.0f} deg" if f"{lo:.0f}" == f"{hi:.0f}" else f"{lo:.0f}-{hi:.0f} deg"
         warn(
             f"{label}: {n_inf} of {summary['n_frames']} frames infeasible"
-            f" ({format_frame_ranges(summary['infeasible_frames'])}, elevation {lo:.0f}-{hi:.0f}"
-            " deg): no muscle forces within [F_min, F_max] produce the required moment; their"
+            f" ({format_frame_ranges(summary['infeasible_frames'])}, elevation {elevation}):"
+            " no muscle forces within [F_min, F_max] produce the required moment; their"
             " best-effort forces are written with status 'infeasible' and the moment residual"
             f" in residual_Nm (max {summary['max_residual_Nm']:.3g} N m){tail}"
         )

@@ -57,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
         progress=progress,
     )
     out = Path(args.out)
-    print(f"wrote {out / 'summary.json'}, {out / 'report.md'} and the figures")
+    figures_text = ", ".join(summary["figures"]) if summary["figures"] else "no figures"
+    print(f"wrote {out / 'summary.json'}, {out / 'report.md'}, the tables and {figures_text}")
     print("movement                 max R [% BW]  solved frames only  (paper)  infeasible frames")
     for name in _MOVEMENTS:
         s = summary[name]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,6 +18,14 @@ def _at_elevations(res: Results, values: np.ndarray, elev: np.ndarray) -> np.nda
 
 
 def _check(section: str, statement: str, passed: bool, evidence: str) -> dict[str, Any]:
+    """One check; ``passed`` is None where its evidence could not be computed (a nan in it)."""
+    if "nan" in evidence:
+        return {
+            "section": section,
+            "statement": statement,
+            "passed": None,
+            "evidence": f"not evaluated (too few frames, or no solved frames): {evidence}",
+        }
     return {
         "section": section,
         "statement": statement,
@@ -24,8 +34,23 @@ def _check(section: str, statement: str, passed: bool, evidence: str) -> dict[st
     }
 
 
+def _max(values: np.ndarray) -> float:
+    """The maximum, or nan for an empty selection (few frames, no solved frame)."""
+    return float(np.max(values)) if np.size(values) else math.nan
+
+
 def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
-    """The qualitative statements of sections 3.2-3.5, each checked with its evidence."""
+    """The qualitative statements of sections 3.2-3.5, each checked with its evidence.
+
+    A statement whose evidence cannot be computed (``--frames 2``, or no solved frame) is
+    reported with ``passed`` None, never as a crash.
+    """
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # corrcoef of a constant: nan, said so
+        return _qualitative_checks(runs)
+
+
+def _qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
     slow, rot = runs["slow-abduction"], runs["slow-abduction-rotation"]
     fast, vivo = runs["fast-abduction"], runs["invivo-abduction"]
     names = slow.params.muscle_names
@@ -35,7 +60,7 @@ def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
     e = slow.motion.elevation_deg()
     moving = e > 5.0
     top = np.argmax(slow.F[moving], axis=1)
-    share = float(np.mean(top == ix["MD"]))
+    share = float(np.mean(top == ix["MD"])) if top.size else math.nan
     checks.append(
         _check(
             "3.2",
@@ -45,7 +70,7 @@ def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
         )
     )
     below = e < 90.0
-    adpd = float(np.max(slow.F_pct_max[below][:, [ix["AD"], ix["PD"]]]))
+    adpd = _max(slow.F_pct_max[below][:, [ix["AD"], ix["PD"]]])
     checks.append(
         _check(
             "3.2",
@@ -76,7 +101,7 @@ def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
     )
 
     def peak(res: Results, n: str) -> float:
-        return float(res.F[res.status == "solved", ix[n]].max())
+        return _max(res.F[res.status == "solved", ix[n]])
 
     checks.append(
         _check(
@@ -96,7 +121,7 @@ def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
         )
     )
     e_rot = rot.motion.elevation_deg()
-    sc_after = float(np.max(rot.F_pct_max[(e_rot > 90.0) & (rot.status == "solved"), ix["SC"]]))
+    sc_after = _max(rot.F_pct_max[(e_rot > 90.0) & (rot.status == "solved"), ix["SC"]])
     checks.append(
         _check(
             "3.3",
@@ -106,7 +131,7 @@ def qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
             f" {sc_after:.1f} % of F_max (threshold 2 %)",
         )
     )
-    pd_max = float(np.max(rot.F_pct_max[rot.status == "solved", ix["PD"]]))
+    pd_max = _max(rot.F_pct_max[rot.status == "solved", ix["PD"]])
     checks.append(
         _check(
             "3.3",

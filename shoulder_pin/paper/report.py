@@ -15,6 +15,27 @@ def _fmt(x: Any, nd: int = 1) -> str:
     return str(x)
 
 
+_FIGURE_CAPTIONS = {
+    "moment_arms.png": "Fig. 3",
+    "forces.png": "Fig. 4",
+    "kinematics.png": "Fig. 2",
+}
+
+
+def _figures_line(summary: dict[str, Any]) -> str:
+    """The figures this run drew (``summary["figures"]``), or that it drew none."""
+    drawn = summary.get("figures", list(_FIGURE_CAPTIONS))
+    if not drawn:
+        return "No figures (matplotlib is not installed: the `plots` extra)."
+    return (
+        "Figures: " + ", ".join(f"`{f}` ({_FIGURE_CAPTIONS.get(f, 'figure')})" for f in drawn) + "."
+    )
+
+
+def _verdict(passed: bool | None) -> str:
+    return "not evaluated" if passed is None else "yes" if passed else "**no**"
+
+
 def render_report(summary: dict[str, Any]) -> str:
     """The text of report.md (markdown) from the summary that ``reproduce`` builds."""
     p = summary["parameters"]
@@ -26,8 +47,7 @@ def render_report(summary: dict[str, Any]) -> str:
         "",
         f"Made by `shoulder-pin reproduce` (shoulder_pin {summary['version']}) on"
         f" {summary['created']}, {p['n_frames']} frames per movement,"
-        f" formulation `{p['formulation']}`. Figures: `moment_arms.png` (Fig. 3),"
-        " `forces.png` (Fig. 4), `kinematics.png` (Fig. 2). Tables: `<movement>.csv`.",
+        f" formulation `{p['formulation']}`. {_figures_line(summary)} Tables: `<movement>.csv`.",
         "",
         "## Headline numbers",
         "",
@@ -98,8 +118,8 @@ def render_report(summary: dict[str, Any]) -> str:
     ]
     for c, c2 in zip(summary["qualitative"], summary["qualitative_rhythm_one_half"], strict=True):
         lines.append(
-            f"| {c['section']} | {c['statement']} | {'yes' if c['passed'] else '**no**'} |"
-            f" {c['evidence']} | {'yes' if c2['passed'] else '**no**'} | {c2['evidence']} |"
+            f"| {c['section']} | {c['statement']} | {_verdict(c['passed'])} |"
+            f" {c['evidence']} | {_verdict(c2['passed'])} | {c2['evidence']} |"
         )
     lines += [
         "",

@@ -18,9 +18,10 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin import __version__
-from shoulder_pin.io.atomic import atomic_write_text, check_targets
+from shoulder_pin.io.atomic import atomic_write_text
 from shoulder_pin.io.cells import jsonable
 from shoulder_pin.io.csv_table import write_table_csv
+from shoulder_pin.io.output_set import OutputSet
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
@@ -79,12 +80,37 @@ def reproduce(
 
     Raises:
         OutputExistsError: some outputs exist and ``force`` is false; checked before anything is
-            computed or written (see :func:`output_paths`), so no output is half replaced.
-        OutputError: an output cannot be written (e.g. ``out_dir`` is a file).
+            computed or written (see :func:`output_paths`).
+        OutputError: ``out_dir`` cannot be written (named, before the computation), another run
+            is writing into it, or it is a file.
+
+    The files appear together at the end or not at all (Ctrl-C included); figures of an earlier
+    run that this one does not draw are removed (:class:`~shoulder_pin.io.output_set.OutputSet`).
     """
-    check_targets(output_paths(out_dir, figures=figures), force=force)
     params = params if params is not None else load_parameters()
-    out = Path(out_dir)
+    outputs = OutputSet(
+        out_dir,
+        [p.name for p in output_paths(out_dir, figures=figures)],
+        force=force,
+        inputs=[source]
+        if Path(source := params.source.removesuffix(" + overrides")).is_file()
+        else [],
+        possible=[p.name for p in output_paths(out_dir, figures=True)],
+    )
+    with outputs:
+        summary = _compute(params, n_frames, sensitivity_frames, figures, outputs, progress)
+    return summary
+
+
+def _compute(
+    params: ModelParameters,
+    n_frames: int,
+    sensitivity_frames: int,
+    figures: bool,
+    outputs: OutputSet,
+    progress: Progress | None,
+) -> dict[str, Any]:
+    """The body of :func:`reproduce`, inside its open output set."""
     say = progress or (lambda msg: logger.info("%s", msg))
     say("movements: " + ", ".join(MOVEMENTS))
     runs = run_movements(params, n_frames)
@@ -117,28 +143,30 @@ def reproduce(
     summary["sensitivity_frames"] = sensitivity_frames
     summary["sensitivity"] = sensitivity(params, sensitivity_frames, say)
     summary["reasons"] = reasons_for(summary)
+    summary["figures"] = list(FIGURES) if figures else []
 
-    write_outputs(out, runs, summary, params, figures=figures, force=force, progress=say)
+    write_outputs(outputs, runs, summary, params, figures=figures, progress=say)
     return summary
 
 
 def write_outputs(
-    out: Path,
+    outputs: OutputSet,
     runs: dict[str, Results],
     summary: dict[str, Any],
     params: ModelParameters,
     *,
     figures: bool,
-    force: bool,
     progress: Progress,
 ) -> None:
-    """Write every output of :func:`reproduce` into ``out`` (the files of :func:`output_paths`).
+    """Write every output of :func:`reproduce` into its open output set (see :func:`output_paths`).
 
     The one place that writes: the tables, the figures (matplotlib imported here, lazily),
-    report.md and summary.json, each atomically.
+    report.md and summary.json, into the set's staging directory; the set moves them into place
+    together when :func:`reproduce` leaves it.
     """
+    out = outputs.path
     for name, res in runs.items():
-        write_table_csv(out / f"{name}.csv", res.columns(), metadata=res.metadata(), force=force)
+        write_table_csv(out(f"{name}.csv"), res.columns(), metadata=res.metadata())
     if figures:
         progress("figures")
         from shoulder_pin.viz.plots import plot_forces, plot_kinematics, plot_moment_arms
@@ -151,16 +179,11 @@ def write_outputs(
             elev,
             W,
             params.muscle_names,
-            out / FIGURES[0],
+            out(FIGURES[0]),
             literature=moment_arm_bands(),
             scapular_ratio=params.scapular_ratio,
-            force=force,
         )
-        plot_forces(runs, out / FIGURES[1], force=force)
-        plot_kinematics(runs, out / FIGURES[2], force=force)
-    atomic_write_text(out / "report.md", render_report(summary), force=force)
-    atomic_write_text(
-        out / "summary.json",
-        json.dumps(jsonable(summary), indent=2) + "\n",
-        force=force,
-    )
+        plot_forces(runs, out(FIGURES[1]))
+        plot_kinematics(runs, out(FIGURES[2]))
+    atomic_write_text(out("report.md"), render_report(summary))
+    atomic_write_text(out("summary.json"), json.dumps(jsonable(summary), indent=2) + "\n")
