@@ -53,3 +53,11 @@ class OutputError(ShoulderPinError, OSError):
 
 class OutputExistsError(OutputError, FileExistsError):
     """An output file exists already and overwriting was not asked for (``--force``)."""
+
+
+class StudySpecError(ShoulderPinError, ValueError):
+    """A study spec (TOML or dict) is malformed: names the file and the key at fault."""
+
+
+class MissingExtraError(ShoulderPinError, ImportError):
+    """An optional part needs an extra that is not installed; names the extra to install."""
