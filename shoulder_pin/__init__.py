@@ -2,6 +2,7 @@
 
 from shoulder_pin.errors import (
     InfeasibleRecruitmentError,
+    MissingExtraError,
     ModelFileError,
     MotionError,
     MotionFileError,
@@ -9,6 +10,7 @@ from shoulder_pin.errors import (
     OutputExistsError,
     ParameterError,
     ShoulderPinError,
+    StudySpecError,
     WrappingError,
 )
 from shoulder_pin.model.arm import ArmModel
@@ -21,12 +23,14 @@ from shoulder_pin.paper.movements import builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
 from shoulder_pin.solve.recruitment import Recruitment, recruit
+from shoulder_pin.studies import study
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArmModel",
     "InfeasibleRecruitmentError",
+    "MissingExtraError",
     "ModelFileError",
     "ModelParameters",
     "MomentArms",
@@ -42,6 +46,7 @@ __all__ = [
     "Results",
     "ShoulderPinError",
     "SphereWrap",
+    "StudySpecError",
     "WrappingError",
     "__version__",
     "analyze",
@@ -51,5 +56,6 @@ __all__ = [
     "muscle_paths",
     "recruit",
     "static_pose",
+    "study",
     "wrap_sphere",
 ]

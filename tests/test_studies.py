@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import shoulder_pin
-from shoulder_pin.model.motion import builtin_motion
+from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze
 
 
@@ -47,12 +47,23 @@ OUTPUTS = ("samples.parquet", "curves.parquet", "summary.json", "report.md")
 PACKAGE_ROOT = Path(shoulder_pin.__file__).resolve().parents[1]
 
 SPEC = {
-    "study": {"samples": 12, "seed": 7, "chunk_size": 2, "angles_deg": [45.0]},
+    "study": {"name": "small", "samples": 12, "seed": 7, "chunk_size": 2, "angles_deg": [45.0]},
     "movements": [{"name": "slow-abduction-rotation", "frames": 30}],
     "parameters": {
-        "body.weight_N": {"distribution": "normal", "mean": 750, "sd": 100, "min": 500, "max": 1000},
-        "muscles.all.pcsa_cm2": {"distribution": "uniform", "min": 0.8, "max": 1.2, "relative": True},
-        "muscles.MD.origin_mm": {"distribution": "jitter", "sd_mm": 2.0},
+        "body.weight_N": {
+            "distribution": "normal",
+            "mean": 750,
+            "sd": 100,
+            "min": 500,
+            "max": 1000,
+        },
+        "muscles.all.pcsa_cm2": {
+            "distribution": "uniform",
+            "min": 0.8,
+            "max": 1.2,
+            "relative": True,
+        },
+        "muscles.PD.origin_mm": {"distribution": "jitter", "sd_mm": 2.0},
     },
 }
 
@@ -110,20 +121,20 @@ def test_an_interrupted_study_resumes_to_identical_results(serial, client, tmp_p
     _same_outputs(serial, out)
 
 
-def test_a_worker_killed_mid_study_changes_nothing(serial, tmp_path):
+def test_a_worker_killed_mid_study_changes_nothing(serial, client, tmp_path):
     """SIGKILL one of two workers after the first chunk: Dask reruns its work, same bytes."""
     killed = []
-    with _cluster(2) as cluster, distributed.Client(cluster) as cl:
-        pids = list(cl.run(os.getpid).values())
+    pids = list(client.run(os.getpid).values())
 
-        def kill_one(done: int, total: int) -> None:
-            if done and not killed:
-                os.kill(pids[0], signal.SIGKILL)
-                killed.append(done)
+    def kill_one(done: int, total: int) -> None:
+        if done and not killed:
+            os.kill(pids[0], signal.SIGKILL)
+            killed.append(done)
 
-        study(SPEC, cl, out=tmp_path / "s", progress=kill_one, figures=False)
+    study(SPEC, client, out=tmp_path / "s", progress=kill_one, figures=False)
     assert killed and killed[0] < 12
     _same_outputs(serial, tmp_path / "s")
+    client.wait_for_workers(2, timeout=120)  # the nanny restarts it, for the tests after this one
 
 
 def test_a_folder_holding_another_study_is_refused(serial):
@@ -148,11 +159,16 @@ def test_the_tables_hold_every_sample_and_count_infeasible_frames(serial):
     spec = spec_from_dict(SPEC)
     over = {
         "body.weight_N": row["body.weight_N"],
-        **{f"muscles.{m}.pcsa_cm2": row["muscles.all.pcsa_cm2"] * spec.params.raw["muscles"][m]["pcsa_cm2"]
-           for m in spec.params.muscle_names},
-        "muscles.MD.origin_mm": [
-            v + row[f"muscles.MD.origin_mm.{a}"]
-            for v, a in zip(spec.params.raw["muscles"]["MD"]["origin_mm"], ("dX", "dY", "dZ"))
+        **{
+            f"muscles.{m}.pcsa_cm2": row["muscles.all.pcsa_cm2"]
+            * spec.params.raw["muscles"][m]["pcsa_cm2"]
+            for m in spec.params.muscle_names
+        },
+        "muscles.PD.origin_mm": [
+            v + row[f"muscles.PD.origin_mm.{a}"]
+            for v, a in zip(
+                spec.params.raw["muscles"]["PD"]["origin_mm"], ("dX", "dY", "dZ"), strict=True
+            )
         ],
     }
     res = analyze(builtin_motion("slow-abduction-rotation", 30), spec.params.with_overrides(over))
@@ -170,11 +186,10 @@ def test_invalid_samples_are_recorded_with_their_error_not_dropped(tmp_path):
     """A jitter that puts a point inside its sphere makes that sample's row carry the error."""
     spec = copy.deepcopy(SPEC)
     spec["parameters"] = {"muscles.SS.insertion_mm": {"distribution": "jitter", "sd_mm": 3.0}}
-    spec["study"]["samples"] = 6
     res = study(spec, out=tmp_path / "s", workers=0, figures=False)
     errors = res.samples.column("error").to_pylist()
     bad = [i for i, e in enumerate(errors) if e is not None]
-    assert bad and len(bad) < 6
+    assert bad and len(bad) < 12
     assert all("muscles.SS.insertion_mm" in errors[i] for i in bad)
     peaks = res.samples.column("slow-abduction-rotation/peak_R_bw_pct").to_pylist()
     assert [i for i, p in enumerate(peaks) if p is None] == bad
@@ -182,7 +197,7 @@ def test_invalid_samples_are_recorded_with_their_error_not_dropped(tmp_path):
 
 
 def test_a_worker_builds_the_pinocchio_model_once_when_only_muscles_change():
-    """PCSA and origin draws reuse one ArmModel; body-weight draws too; arm-mass draws rebuild it."""
+    """PCSA, origin and body-weight draws reuse one ArmModel; arm-mass draws rebuild it."""
     plan = make_plan(spec_from_dict(SPEC))
     u = np.random.default_rng(0).random((5, plan.spec.n_dims))
     run_chunk(plan, 0, u)
@@ -217,7 +232,8 @@ def test_sobol_indices_match_the_closed_form_of_body_weight(tmp_path):
     V = np.array(
         [
             analyze(motion, params.with_overrides({"load.mass_kg": 1.0 + x})).R_bw_pct.max()
-            * params.body_weight_N / 100.0
+            * params.body_weight_N
+            / 100.0
             for x in nodes
         ]
     )
@@ -227,6 +243,7 @@ def test_sobol_indices_match_the_closed_form_of_body_weight(tmp_path):
     s1 = EV**2 * var_u / var_y
     st = var_u * EV2 / var_y
     bw = ind["body.weight_N"]
+    print(f"S1 {bw['S1']:.3f} +- {bw['S1_conf']:.3f} (exact {s1:.3f}), ST {bw['ST']:.3f} +- {bw['ST_conf']:.3f} (exact {st:.3f})")
     assert abs(bw["S1"] - s1) <= max(2 * bw["S1_conf"], 0.05)
     assert abs(bw["ST"] - st) <= max(2 * bw["ST_conf"], 0.05)
     report = (tmp_path / "s" / "report.md").read_text()
@@ -259,23 +276,67 @@ def test_the_cli_runs_a_study_on_a_separate_dask_scheduler_and_worker(serial, tm
     dask = [sys.executable, "-m", "dask"]
     procs = []
     try:
-        procs.append(_start(
-            [*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(sched_file)], env, tmp_path / "scheduler.log"))
+        procs.append(
+            _start(
+                [
+                    *dask,
+                    "scheduler",
+                    "--host",
+                    "127.0.0.1",
+                    "--port",
+                    "0",
+                    "--no-dashboard",
+                    "--scheduler-file",
+                    str(sched_file),
+                ],
+                env,
+                tmp_path / "scheduler.log",
+            )
+        )
         deadline = time.monotonic() + 60
         while not sched_file.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
         address = json.loads(sched_file.read_text())["address"]
         assert address.startswith("tcp://127.0.0.1:")
-        procs.append(_start(
-            [*dask, "worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
-             "--host", "127.0.0.1", "--death-timeout", "60"], env, tmp_path / "worker.log"))
+        procs.append(
+            _start(
+                [
+                    *dask,
+                    "worker",
+                    address,
+                    "--nthreads",
+                    "1",
+                    "--nworkers",
+                    "1",
+                    "--no-dashboard",
+                    "--host",
+                    "127.0.0.1",
+                    "--death-timeout",
+                    "60",
+                ],
+                env,
+                tmp_path / "worker.log",
+            )
+        )
         spec_file = tmp_path / "spec.toml"
         spec_file.write_text(_toml(SPEC))
         run = subprocess.run(
-            [sys.executable, "-m", "shoulder_pin", "study", str(spec_file), "--out",
-             str(tmp_path / "s"), "--scheduler", address],
-            env=env, capture_output=True, text=True, timeout=240,
+            [
+                sys.executable,
+                "-m",
+                "shoulder_pin",
+                "study",
+                str(spec_file),
+                "--out",
+                str(tmp_path / "s"),
+                "--scheduler",
+                address,
+                "--no-figures",
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=240,
         )
         assert run.returncode == 0, run.stderr
     finally:

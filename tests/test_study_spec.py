@@ -1,4 +1,4 @@
-"""The study spec, its distributions and designs (shoulder_pin.studies.spec, distributions, design)."""
+"""The study spec, its distributions and designs (studies.spec, .distributions, .design)."""
 
 from __future__ import annotations
 
@@ -100,7 +100,10 @@ BAD = [
     ({"movements": []}, "movements"),
     ({"movements__0__name": "cartwheel"}, "movements[0].name"),
     ({"movements__0__frames": 1}, "movements[0].frames"),
-    ({"parameters__body.weight_N__distribution": "beta"}, 'parameters."body.weight_N".distribution'),
+    (
+        {"parameters__body.weight_N__distribution": "beta"},
+        'parameters."body.weight_N".distribution',
+    ),
     ({"parameters__body.weight_N__max": 500.0}, 'parameters."body.weight_N".max'),
     ({"parameters__body.weight_N__mean": 5.0}, 'parameters."body.weight_N".mean'),
     ({"parameters__body.weight_N__min": 1.0}, 'parameters."body.weight_N"'),
@@ -108,10 +111,17 @@ BAD = [
     ({"parameters__muscles.MD.origin_mm__distribution": "uniform"}, "muscles.MD.origin_mm"),
     ({"parameters__arm.colour": {"distribution": "uniform", "min": 0, "max": 1}}, "arm.colour"),
     ({"parameters__model.name": {"distribution": "uniform", "min": 0, "max": 1}}, "model.name"),
-    ({"parameters__muscles.MD.pcsa_cm2": {"distribution": "uniform", "min": 5, "max": 9}},
-     "muscles.MD.pcsa_cm2"),
-    ({"parameters__load.mass_kg": {"distribution": "uniform", "min": 0, "max": 2},
-      "movements__0__load_kg": 1.0}, 'parameters."load.mass_kg"'),
+    (
+        {"parameters__muscles.MD.pcsa_cm2": {"distribution": "uniform", "min": 5, "max": 9}},
+        "muscles.MD.pcsa_cm2",
+    ),
+    (
+        {
+            "parameters__load.mass_kg": {"distribution": "uniform", "min": 0, "max": 2},
+            "movements__0__load_kg": 1.0,
+        },
+        'parameters."load.mass_kg"',
+    ),
     ({"base__rhythm.scapular_ratio": 5.0}, "base.rhythm.scapular_ratio"),
     ({"study__angles_deg": [170.0]}, "study.angles_deg"),
 ]
@@ -135,9 +145,9 @@ def test_a_spec_file_that_is_not_toml_is_named(tmp_path):
     """An unreadable or non-TOML spec file is an error naming the file."""
     path = tmp_path / "s.toml"
     path.write_text("[study\n")
-    with pytest.raises(StudySpecError, match="s.toml"):
+    with pytest.raises(StudySpecError, match=r"s\.toml"):
         load_spec(path)
-    with pytest.raises(StudySpecError, match="missing.toml"):
+    with pytest.raises(StudySpecError, match=r"missing\.toml"):
         load_spec(tmp_path / "missing.toml")
 
 
@@ -152,7 +162,7 @@ def test_a_spec_file_that_is_not_toml_is_named(tmp_path):
     ids=lambda d: d.describe(),
 )
 def test_inverse_cdfs_are_monotone_and_stay_in_their_support(dist):
-    """ppf is non-decreasing on [0, 1], finite, within [min, max] when bounded."""
+    """The inverse CDF is non-decreasing on [0, 1], finite, within [min, max] when bounded."""
     u = np.linspace(0.0, 1.0, 2001)
     x = dist.ppf(u)
     assert np.all(np.isfinite(x)) and np.all(np.diff(x) >= 0)

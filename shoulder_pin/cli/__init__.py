@@ -1,10 +1,11 @@
 """The ``shoulder-pin`` command line (the only part of the package that prints).
 
 Subcommands: ``reproduce`` (the paper's section 3), ``simulate`` (one movement, built-in or
-recorded), ``moment-arms`` (Fig. 3), ``export-osim`` (the model for OpenSim), ``bench``, ``view``
-(Meshcat). Each lives in its own module of this package with a ``register(subparsers)`` that adds
-its parser and sets ``func`` to the function that runs it; adding a subcommand is a new module and
-one entry in :data:`COMMANDS`.
+recorded), ``moment-arms`` (Fig. 3), ``export-osim`` (the model for OpenSim), ``study``
+(populations and sensitivity on Dask), ``bench``, ``view`` (Meshcat). Each lives in its own
+module of this package with a ``register(subparsers)`` that adds its parser and sets ``func`` to
+the function that runs it; adding a subcommand is a new module and one entry in
+:data:`COMMANDS`.
 
 Errors of shoulder_pin become a one-line message on stderr and exit code 2 (``--debug`` shows the
 traceback); ``--strict`` makes infeasible frames exit with 3.
@@ -18,7 +19,7 @@ import sys
 from collections.abc import Sequence
 
 from shoulder_pin import __version__
-from shoulder_pin.cli import bench, export_osim, moment_arms, reproduce, simulate, view
+from shoulder_pin.cli import bench, export_osim, moment_arms, reproduce, simulate, study, view
 from shoulder_pin.cli.messages import EXIT_ERROR, EXIT_STRICT_INFEASIBLE
 from shoulder_pin.errors import InfeasibleRecruitmentError, ShoulderPinError
 
@@ -31,7 +32,7 @@ __all__ = [
     "main",
 ]
 
-COMMANDS = (reproduce, simulate, moment_arms, export_osim, bench, view)
+COMMANDS = (reproduce, simulate, moment_arms, export_osim, study, bench, view)
 """The subcommand modules, in the order of ``--help``; each has ``register(subparsers)``."""
 
 

@@ -1,10 +1,11 @@
 """The sampling designs: points in the unit hypercube, one row per model run.
 
-- ``monte-carlo``: row i is drawn by ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))``
-  (the i-th child of the seed), so it depends on the seed and i only.
+- ``monte-carlo``: row i is drawn by
+  ``numpy.random.default_rng(SeedSequence(seed, spawn_key=(i,)))`` (the i-th child of the seed),
+  so it depends on the seed and i only.
 - ``latin-hypercube``: SALib's Latin hypercube (``SALib.sample.latin``) of ``samples`` rows.
-- ``sobol``: SALib's Saltelli/Sobol' scheme (``SALib.sample.sobol``, first and total order), N (G + 2)
-  rows for G variables; a point jitter is one group of three coordinates.
+- ``sobol``: SALib's Saltelli/Sobol' scheme (``SALib.sample.sobol``, first and total
+  order), N (G + 2) rows for G variables; a point jitter is one group of three coordinates.
 
 The whole matrix is a function of the spec alone (seed, sample count, variables), computed once by
 the client; each chunk of work receives its rows. So a sample's inputs never depend on the number of

@@ -32,7 +32,7 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "lognormal": (("median", "sigma"), ("min", "max")),
     "jitter": (("sd_mm",), ()),
 }
-"""Distribution name -> (required keys, optional keys), besides ``distribution`` and ``relative``."""
+"""Distribution -> (required keys, optional keys), besides ``distribution`` and ``relative``."""
 
 U_EPS = 1e-6
 """Unit-interval coordinates are clipped to [U_EPS, 1 - U_EPS] before the inverse CDF."""
@@ -129,7 +129,9 @@ def parse_distribution(node: Any, where: str) -> tuple[Distribution, bool]:
         )
     missing = [k for k in required if k not in node]
     if missing:
-        raise StudySpecError(f"{where}.{missing[0]}: missing (a {kind} needs {', '.join(required)})")
+        raise StudySpecError(
+            f"{where}.{missing[0]}: missing (a {kind} needs {', '.join(required)})"
+        )
     args: dict[str, float] = {}
     for key in (*required, *optional):
         if key in node:
@@ -143,7 +145,9 @@ def parse_distribution(node: Any, where: str) -> tuple[Distribution, bool]:
     if not isinstance(relative, bool):
         raise StudySpecError(f"{where}.relative = {relative!r}: must be true or false")
     if relative and kind == "jitter":
-        raise StudySpecError(f"{where}.relative: a jitter is an offset in mm, it cannot be relative")
+        raise StudySpecError(
+            f"{where}.relative: a jitter is an offset in mm, it cannot be relative"
+        )
     _check_args(kind, args, where)
     return Distribution(kind, args), relative
 
@@ -160,7 +164,8 @@ def _check_args(kind: str, a: dict[str, float], where: str) -> None:
         raise StudySpecError(f"{where}.max = {a['max']:g}: must be above min = {a['min']:g}")
     if kind == "normal" and not a["min"] <= a["mean"] <= a["max"]:
         raise StudySpecError(
-            f"{where}.mean = {a['mean']:g}: must lie within [min, max] = [{a['min']:g}, {a['max']:g}]"
+            f"{where}.mean = {a['mean']:g}: must lie within [min, max]"
+            f" = [{a['min']:g}, {a['max']:g}]"
         )
     if kind == "lognormal":
         lo, hi = a.get("min", 0.0), a.get("max", math.inf)

@@ -79,7 +79,7 @@ def summarize(plan: Plan, u: np.ndarray, samples, curves) -> dict[str, Any]:
     spec = plan.spec
     errors = samples.column("error").to_pylist()
     bad = [i for i, e in enumerate(errors) if e is not None]
-    scalars, curve_names = metric_names(plan)
+    scalars, _ = metric_names(plan)
     inputs = [c for v in spec.variables for c in v.columns]
     nom_cols, nom_curves = nominal(plan)
     summary: dict[str, Any] = {
@@ -103,7 +103,9 @@ def summarize(plan: Plan, u: np.ndarray, samples, curves) -> dict[str, Any]:
         ok = np.all(np.isfinite(R), axis=1)
         summary["movements"][mov.label] = {
             "samples_with_infeasible_frames": int(np.sum(n_inf[valid] > 0)),
-            "fraction_with_infeasible_frames": float(np.mean(n_inf[valid] > 0)) if valid.any() else None,
+            "fraction_with_infeasible_frames": float(np.mean(n_inf[valid] > 0))
+            if valid.any()
+            else None,
             "paper_max_R_bw_pct": PAPER_RESULTS.get(mov.name or "", {}).get("max_R_bw_pct"),
             "grid_deg": grid,
             "R_bw_pct_quantiles": {
@@ -205,12 +207,19 @@ def report_text(plan: Plan, summary: dict[str, Any], figures: list[str]) -> str:
         names += [f"{mov.label}/R_bw_pct_at_{a:g}deg" for a in spec.angles_deg]
         for name in names:
             st = summary["outputs"][name]
-            paper = summary["movements"][mov.label]["paper_max_R_bw_pct"] if "peak" in name else None
+            paper = (
+                summary["movements"][mov.label]["paper_max_R_bw_pct"] if "peak" in name else None
+            )
             cells = [_fmt(st.get(k)) for k in ("p5", "p50", "p95")]
             cells += [_fmt(summary["nominal"][name]), _fmt(paper)]
             lines.append(f"| {name} [% BW] | " + " | ".join(cells) + " |")
-    lines += ["", "## Infeasible frames", "", "| movement | samples with >= 1 infeasible frame |",
-              "|---|---|"]
+    lines += [
+        "",
+        "## Infeasible frames",
+        "",
+        "| movement | samples with >= 1 infeasible frame |",
+        "|---|---|",
+    ]
     for label, m in summary["movements"].items():
         frac = m["fraction_with_infeasible_frames"]
         lines.append(

@@ -119,7 +119,9 @@ def study(
         raise StudySpecError(f"workers = {workers!r}: must be an integer >= 0")
     with contextlib.ExitStack() as stack:
         folder = (
-            Path(out) if out is not None else Path(stack.enter_context(tempfile.TemporaryDirectory()))
+            Path(out)
+            if out is not None
+            else Path(stack.enter_context(tempfile.TemporaryDirectory()))
         )
         result = _run(spec, folder, client, workers, progress, figures)
         if out is None:
@@ -133,7 +135,9 @@ def _run(spec, out, client, workers, progress, figures) -> StudyResults:
     plan = make_plan(spec)
     u = unit_design(spec)
     n = spec.n_runs
-    chunks = [(i, s, min(s + spec.chunk_size, n)) for i, s in enumerate(range(0, n, spec.chunk_size))]
+    chunks = [
+        (i, s, min(s + spec.chunk_size, n)) for i, s in enumerate(range(0, n, spec.chunk_size))
+    ]
     manifest = {
         "fingerprint": plan.key,
         "spec": spec.describe(),

@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin.errors import ParameterError, ShoulderPinError, StudySpecError
-from shoulder_pin.model.motion import BUILTIN_MOTIONS, Motion, builtin_motion
+from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
+from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
 from shoulder_pin.studies.distributions import Distribution, parse_distribution
 
 if sys.version_info >= (3, 11):
@@ -96,7 +97,7 @@ class MovementSpec:
 
     Attributes:
         label: its name in the tables' columns (``label/quantity``).
-        name: a built-in movement (see :data:`~shoulder_pin.model.motion.BUILTIN_MOTIONS`), or None.
+        name: a built-in movement (:data:`~shoulder_pin.paper.movements.BUILTIN_MOTIONS`), or None.
         file: a recorded motion file (.mot, .sto, .csv), or None.
         frames: frames of a built-in movement.
         load_kg: mass in the hand [kg], None to keep the parameter file's.
@@ -269,7 +270,9 @@ def _build(raw: Mapping[str, Any], base_dir: Path, source: str) -> StudySpec:
     if not isinstance(angles, list) or not all(
         isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a <= 180 for a in angles
     ):
-        raise StudySpecError(f"study.angles_deg = {angles!r}: must be a list of numbers in [0, 180]")
+        raise StudySpecError(
+            f"study.angles_deg = {angles!r}: must be a list of numbers in [0, 180]"
+        )
 
     pfile = study.get("parameters_file")
     if pfile is not None and not isinstance(pfile, str):
@@ -355,7 +358,9 @@ def _movements(node: Any, base_dir: Path, params: ModelParameters) -> tuple[Move
         m = _table(m, where)
         bad = sorted(set(m) - set(_MOVEMENT_KEYS))
         if bad:
-            raise StudySpecError(f"{where}.{bad[0]}: unknown key (allowed: {', '.join(_MOVEMENT_KEYS)})")
+            raise StudySpecError(
+                f"{where}.{bad[0]}: unknown key (allowed: {', '.join(_MOVEMENT_KEYS)})"
+            )
         if ("name" in m) == ("file" in m):
             raise StudySpecError(f"{where}: give exactly one of name (built-in) or file (recorded)")
         name, file = m.get("name"), m.get("file")
@@ -366,7 +371,9 @@ def _movements(node: Any, base_dir: Path, params: ModelParameters) -> tuple[Move
         frames = m.get("frames", 150 if name else None)
         if file is not None and "frames" in m:
             raise StudySpecError(f"{where}.frames: a recorded file has its own frames")
-        if frames is not None and (isinstance(frames, bool) or not isinstance(frames, int) or frames < 2):
+        if frames is not None and (
+            isinstance(frames, bool) or not isinstance(frames, int) or frames < 2
+        ):
             raise StudySpecError(f"{where}.frames = {frames!r}: must be an integer >= 2")
         loads = {}
         for key in ("load_kg", "load_distance_m"):

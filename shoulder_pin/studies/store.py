@@ -36,8 +36,14 @@ _INT_METRICS = ("/n_infeasible", "/n_failed")
 def fingerprint(describe: dict[str, Any], params_raw: dict[str, Any], motions_digest: str) -> str:
     """SHA-256 of everything the results depend on (spec, parameters, motions, version)."""
     payload = json.dumps(
-        jsonable({"spec": describe, "params": params_raw, "motions": motions_digest,
-                  "version": __version__}),
+        jsonable(
+            {
+                "spec": describe,
+                "params": params_raw,
+                "motions": motions_digest,
+                "version": __version__,
+            }
+        ),
         sort_keys=True,
     )
     return hashlib.sha256(payload.encode()).hexdigest()

@@ -42,7 +42,9 @@ def plot_reaction_bands(
         grid = np.asarray(panel["grid_deg"])
         qs = panel["quantiles"]
         ax.fill_between(grid, qs[0.05], qs[0.95], color="#1f77b4", alpha=0.18, lw=0, label="5-95 %")
-        ax.fill_between(grid, qs[0.25], qs[0.75], color="#1f77b4", alpha=0.35, lw=0, label="25-75 %")
+        ax.fill_between(
+            grid, qs[0.25], qs[0.75], color="#1f77b4", alpha=0.35, lw=0, label="25-75 %"
+        )
         ax.plot(grid, qs[0.5], color="#1f77b4", lw=1.8, label="median")
         if panel.get("nominal") is not None:
             ax.plot(grid, panel["nominal"], color="k", ls="--", lw=1.2, label="nominal parameters")
@@ -51,8 +53,13 @@ def plot_reaction_bands(
         frac = np.asarray(panel.get("unsolved_fraction", np.zeros_like(grid)))
         if frac.any():
             twin = ax.twinx()
-            twin.bar(grid, 100 * frac, width=0.8 * (grid[1] - grid[0]) if grid.size > 1 else 1,
-                     color="0.6", alpha=0.35)
+            twin.bar(
+                grid,
+                100 * frac,
+                width=0.8 * (grid[1] - grid[0]) if grid.size > 1 else 1,
+                color="0.6",
+                alpha=0.35,
+            )
             twin.set_ylim(0, 400)
             twin.set_ylabel("samples with an unsolved frame [%] (grey)", fontsize=8)
         ax.set_title(str(panel["label"]), fontsize=10)
@@ -91,10 +98,24 @@ def plot_sobol(
         return np.array([np.nan if v is None else v for v in values], dtype=float)
 
     for ax, (label, ind) in zip(axes, indices.items(), strict=True):
-        ax.bar(x - 0.2, arr(ind["S1"]), 0.4, yerr=arr(ind["S1_conf"]), label="first order S1",
-               color="#1f77b4", capsize=2)
-        ax.bar(x + 0.2, arr(ind["ST"]), 0.4, yerr=arr(ind["ST_conf"]), label="total order ST",
-               color="#ff7f0e", capsize=2)
+        ax.bar(
+            x - 0.2,
+            arr(ind["S1"]),
+            0.4,
+            yerr=arr(ind["S1_conf"]),
+            label="first order S1",
+            color="#1f77b4",
+            capsize=2,
+        )
+        ax.bar(
+            x + 0.2,
+            arr(ind["ST"]),
+            0.4,
+            yerr=arr(ind["ST_conf"]),
+            label="total order ST",
+            color="#ff7f0e",
+            capsize=2,
+        )
         ax.set_xticks(x, list(names), rotation=60, ha="right", fontsize=7)
         ax.set_ylim(-0.1, 1.1)
         ax.axhline(0.0, color="0.5", lw=0.8)
