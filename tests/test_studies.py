@@ -243,7 +243,6 @@ def test_sobol_indices_match_the_closed_form_of_body_weight(tmp_path):
     s1 = EV**2 * var_u / var_y
     st = var_u * EV2 / var_y
     bw = ind["body.weight_N"]
-    print(f"S1 {bw['S1']:.3f} +- {bw['S1_conf']:.3f} (exact {s1:.3f}), ST {bw['ST']:.3f} +- {bw['ST_conf']:.3f} (exact {st:.3f})")
     assert abs(bw["S1"] - s1) <= max(2 * bw["S1_conf"], 0.05)
     assert abs(bw["ST"] - st) <= max(2 * bw["ST_conf"], 0.05)
     report = (tmp_path / "s" / "report.md").read_text()

@@ -229,3 +229,34 @@ def test_sobol_design_has_saltelli_structure():
         rest[own] = False
         assert np.array_equal(AB[:, rest], A[:, rest])
         col += var.dims
+
+
+def test_the_cli_prints_the_example_spec(capsys):
+    """`shoulder-pin study --example` prints the packaged example, which is a valid spec."""
+    from shoulder_pin.cli import main
+
+    assert main(["study", "--example"]) == 0
+    out = capsys.readouterr().out
+    assert out == example_spec_text()
+    spec_from_dict(tomllib.loads(out))
+
+
+def test_the_cli_reports_a_bad_spec_in_one_line(tmp_path, capsys):
+    """A bad spec file exits with 2 and one stderr line naming the file and the key; no output."""
+    _need("distributed")
+    _need("pyarrow")
+    _need("SALib")
+    from shoulder_pin.cli import main
+
+    path = tmp_path / "bad.toml"
+    path.write_text(
+        '[study]\nsamples = 4\n[[movements]]\nname = "slow-abduction"\n'
+        '[parameters."body.weight_N"]\ndistribution = "uniform"\nmin = 900.0\nmax = 600.0\n'
+    )
+    assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "bad.toml" in err and 'parameters."body.weight_N".max' in err
+    assert not (tmp_path / "out").exists()
+    assert main(["study", str(path)]) == 2
+    assert "--out" in capsys.readouterr().err

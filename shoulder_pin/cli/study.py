@@ -24,7 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         default=None,
         metavar="ADDRESS",
-        help="a running Dask scheduler (tcp://HOST:PORT); default: a local cluster",
+        help="a running Dask scheduler: tcp://HOST:PORT or its --scheduler-file (.json);"
+        " default: a local cluster on this machine's cores",
     )
     p.add_argument(
         "--workers",
@@ -55,21 +56,14 @@ def run(args: argparse.Namespace) -> int:
     figures = not args.no_figures and importlib.util.find_spec("matplotlib") is not None
     bar = _Bar()
     try:
-        if args.scheduler is not None:
-            from distributed import Client
-
-            try:
-                client = Client(args.scheduler, timeout="30s")
-            except OSError as exc:
-                raise ShoulderPinError(
-                    f"--scheduler {args.scheduler}: cannot connect ({exc})"
-                ) from None
-            with client:
-                res = studies.study(spec, client, out=args.out, progress=bar, figures=figures)
-        else:
-            res = studies.study(
-                spec, out=args.out, workers=args.workers, progress=bar, figures=figures
-            )
+        res = studies.study(
+            spec,
+            args.scheduler,
+            out=args.out,
+            workers=args.workers,
+            progress=bar,
+            figures=figures,
+        )
     finally:
         bar.close()
     _print_summary(res)

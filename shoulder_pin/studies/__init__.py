@@ -16,11 +16,11 @@ from shoulder_pin.studies.spec import (
     DESIGNS,
     MovementSpec,
     StudySpec,
-    Variable,
     example_spec_text,
     load_spec,
     spec_from_dict,
 )
+from shoulder_pin.studies.variables import Variable
 
 EXTRA_MODULES: tuple[str, ...] = ("dask", "distributed", "pyarrow", "SALib")
 """What the ``studies`` extra installs (the import names)."""

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from shoulder_pin.io.fileio import atomic_write_text, jsonable
+from shoulder_pin.io.atomic import atomic_write_text
+from shoulder_pin.io.cells import jsonable
 from shoulder_pin.paper.literature import PAPER_RESULTS
 from shoulder_pin.studies.design import salib_problem
 from shoulder_pin.studies.worker import Plan, metric_names, nominal

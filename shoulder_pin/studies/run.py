@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from shoulder_pin.errors import StudySpecError
+from shoulder_pin.errors import ShoulderPinError, StudySpecError
 from shoulder_pin.studies.design import unit_design
 from shoulder_pin.studies.spec import StudySpec, load_spec, spec_from_dict
 from shoulder_pin.studies.worker import Plan, rising_phase, run_chunk
@@ -91,8 +91,9 @@ def study(
 
     Args:
         spec: a spec file (TOML), its parsed dict, or a :class:`StudySpec`.
-        client: a ``distributed.Client`` (any cluster); None starts a local cluster of
-            ``workers`` processes on this machine (loopback only) for the call.
+        client: a ``distributed.Client`` (any cluster), or a scheduler's address
+            (``tcp://HOST:PORT``) or scheduler file (``.json``) to connect to for the call; None
+            starts a local cluster of ``workers`` processes on this machine (loopback only).
         out: the study's folder; rerunning into it resumes from its finished chunks. None: a
             temporary folder, removed after the tables are loaded.
         samples: overrides the spec's sample count.
@@ -107,6 +108,7 @@ def study(
     Raises:
         StudySpecError: a bad spec (one line naming the key).
         OutputExistsError: ``out`` holds something else than this study.
+        ShoulderPinError: the scheduler cannot be reached.
         MissingExtraError: the studies extra is not installed.
     """
     if isinstance(spec, Mapping):
@@ -176,10 +178,15 @@ def _run(spec, out, client, workers, progress, figures) -> StudyResults:
 @contextlib.contextmanager
 def _client(client: Any, workers: int | None) -> Iterator[Any]:
     """The given client, or a local cluster of worker processes on 127.0.0.1 for the call."""
+    from distributed import Client, LocalCluster
+
+    if isinstance(client, str | os.PathLike):
+        with connect(client) as cl:
+            yield cl
+        return
     if client is not None:
         yield client
         return
-    from distributed import Client, LocalCluster
 
     n = workers or os.cpu_count() or 1
     with (
@@ -193,6 +200,23 @@ def _client(client: Any, workers: int | None) -> Iterator[Any]:
         Client(cluster) as cl,
     ):
         yield cl
+
+
+def connect(scheduler: str | os.PathLike[str], timeout_s: float = 30.0) -> Any:
+    """A ``distributed.Client`` of a running scheduler: an address, or its scheduler file (.json).
+
+    Raises:
+        ShoulderPinError: it cannot be reached within ``timeout_s`` (names the address).
+    """
+    from distributed import Client
+
+    where = Path(scheduler)
+    try:
+        if where.suffix == ".json" and where.is_file():  # dask scheduler --scheduler-file
+            return Client(scheduler_file=str(where), timeout=timeout_s)
+        return Client(str(scheduler), timeout=timeout_s)
+    except (OSError, ValueError) as exc:
+        raise ShoulderPinError(f"scheduler {scheduler}: cannot connect ({exc})") from None
 
 
 def _run_on_dask(client: Any, plan: Plan, u: np.ndarray, todo, finished) -> None:

@@ -25,7 +25,8 @@ import pyarrow.parquet as pq
 
 from shoulder_pin import __version__
 from shoulder_pin.errors import OutputError, OutputExistsError
-from shoulder_pin.io.fileio import atomic_write_text, atomic_writer, jsonable
+from shoulder_pin.io.atomic import atomic_write_text, atomic_writer
+from shoulder_pin.io.cells import jsonable
 from shoulder_pin.studies.worker import ChunkResult, Plan, metric_names
 
 MANIFEST = "study.json"
