@@ -25,6 +25,7 @@ from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.pipeline import analyze
+from shoulder_pin.solve.problem import FAILED, INFEASIBLE, SOLVED
 from shoulder_pin.studies.design import input_values
 from shoulder_pin.studies.spec import StudySpec
 
@@ -198,12 +199,12 @@ def _metrics(res, label, angles, grid, i, columns, curves) -> None:
     for a in angles:
         columns[p + f"R_bw_pct_at_{a:g}deg"][i] = np.interp(a, e, R[:m])
     F = res.F
-    unsolved = res.status != "solved"
+    unsolved = res.status != SOLVED
     for j, name in enumerate(res.params.muscle_names):
         columns[p + f"peak_F_{name}_N"][i] = F[:, j].max()
         curves[p + f"curve_F_{name}_N"][i] = np.interp(grid, e, F[:m, j])
-    columns[p + "n_infeasible"][i] = np.sum(res.status == "infeasible")
-    columns[p + "n_failed"][i] = np.sum(res.status == "failed")
+    columns[p + "n_infeasible"][i] = np.sum(res.status == INFEASIBLE)
+    columns[p + "n_failed"][i] = np.sum(res.status == FAILED)
     columns[p + "max_residual_Nm"][i] = res.recruitment.residual_norm_Nm.max()
     curves[p + "curve_R_bw_pct"][i] = np.interp(grid, e, R[:m])
     hi = np.clip(np.searchsorted(e, grid), 0, m - 1)
