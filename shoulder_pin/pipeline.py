@@ -12,10 +12,11 @@ numbers as one :func:`analyze` call.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import logging
 import os
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,8 @@ from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.io.csv_table import CsvTableStream
 from shoulder_pin.io.storage import StoTableStream
-from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.arm import ArmDynamics, ArmModel
+from shoulder_pin.model.external_loads import ExternalLoad, spatial_forces
 from shoulder_pin.model.glenoid import glenoid_measures
 from shoulder_pin.model.joint_reaction import joint_reaction, params_glenoid_frame
 from shoulder_pin.model.kinematics import (
@@ -35,7 +37,7 @@ from shoulder_pin.model.kinematics import (
     singularity_measure,
 )
 from shoulder_pin.model.moment_arms import moment_arms
-from shoulder_pin.model.motion import Motion
+from shoulder_pin.model.motion import ELBOW_FIELDS, Motion
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.wrapping import WrapState
@@ -68,6 +70,7 @@ def analyze(
     timings: dict[str, float] | None = None,
     wrap_state: WrapState | None = None,
     strict: bool = False,
+    loads: Sequence[ExternalLoad] = (),
 ) -> Results:
     """Muscle forces and joint reaction along a motion.
 
@@ -82,6 +85,8 @@ def analyze(
         wrap_state: the muscle paths' state at the frame before this motion's first one
             (``results.wrap_end_state`` of the previous chunk), to continue a sequence.
         strict: raise instead of returning when a frame is not solved.
+        loads: external loads (forces at a point of a segment, moments), constant or with one
+            row per frame of the motion; applied through RNEA's external forces.
 
     Returns:
         The results table and its parts; frames that are not solved carry their status
@@ -111,8 +116,12 @@ def analyze(
     # Dynamics: the spherical RNEA gives M; Q = P M (the identity tested in test_arm_model) in
     # the body form, RNEA on the Euler chain in the Euler form (where Q is the constraint).
     w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
-    M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
-    Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
+    chain = _chain_dynamics(motion, arm, formulation, loads)
+    if chain is None:  # the paper's rigid arm without external loads
+        M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
+        Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
+    else:
+        M, Q = chain.dynamics.M, chain.dynamics.Q
     _check_finite(motion, M if Q is None else np.concatenate([M, Q], axis=1))
     clock.lap("dynamics")
     paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state)
@@ -130,11 +139,16 @@ def analyze(
         form = np.where(lock, "body", "euler")
     rec = recruit(A, b, params.cost_diagonal, params.f_min_vector_N, params.f_max_N, options)
     clock.lap("recruitment")
-    acc = arm.com_acceleration_body(paths.R_humerus, w, dw)
-    clock.lap("dynamics")
-    R = joint_reaction(
-        arm.mass_kg, acc, params.gravity_vector, rec.F, paths.force_directions(params.force_side)
-    )
+    directions = paths.force_directions(params.force_side)
+    if chain is None:
+        acc = arm.com_acceleration_body(paths.R_humerus, w, dw)
+        clock.lap("dynamics")
+        R = joint_reaction(arm.mass_kg, acc, params.gravity_vector, rec.F, directions)
+    else:
+        joint_force = chain.dynamics.joint_force_N
+        acc = (joint_force + chain.external_force_N) / arm.mass_kg + params.gravity_vector
+        clock.lap("dynamics")
+        R = joint_force - np.einsum("nm,nmi->ni", rec.F, directions)
     glenoid = glenoid_measures(R, params_glenoid_frame(params, q), params.stability)
     n_bad = int(np.sum(rec.status != "solved"))
     if n_bad:
@@ -156,12 +170,71 @@ def analyze(
         com_acceleration=acc,
         constraint_form=form,
         wrap_end_state=paths.wrap.end_state() if continuous else None,
+        tau_elbow=None if chain is None or arm.n_distal == 0 else chain.dynamics.tau_distal,
+        arm_notes=() if chain is None else chain.notes,
     )
     clock.lap("reaction")
     error = results.unsolved_error() if strict else None
     if error is not None:
         raise error
     return results
+
+
+@dataclasses.dataclass(frozen=True)
+class _Chain:
+    dynamics: ArmDynamics
+    external_force_N: np.ndarray
+    notes: tuple[str, ...]
+
+
+def _chain_dynamics(
+    motion: Motion, arm: ArmModel, formulation: str, loads: Sequence[ExternalLoad]
+) -> _Chain | None:
+    """RNEA over the segmented chain and/or with external forces; None for the rigid, unloaded arm.
+
+    The rigid arm without loads keeps the closed-form path (the paper's numbers, unchanged).
+    """
+    loads = tuple(loads)
+    for load in loads:
+        if not isinstance(load, ExternalLoad):
+            raise ParameterError(f"loads must be ExternalLoad objects, not {type(load).__name__}")
+        if load.n_frames not in (None, motion.n_frames):
+            raise ParameterError(
+                f"external load {load.name!r} has {load.n_frames} frames, the motion"
+                f" {motion.name!r} {motion.n_frames}"
+            )
+    if arm.n_distal == 0 and not loads:
+        return None
+    distal = None
+    if arm.n_distal and motion.has_elbow:
+        distal = (motion.q_elbow, motion.qd_elbow, motion.qdd_elbow)
+    q_elbow = None if distal is None else distal[0]
+    fext, total = spatial_forces(arm, motion.q, q_elbow, loads)
+    dyn = arm.dynamics(
+        motion.q, motion.qd, motion.qdd, distal, fext if loads else None, formulation == "euler"
+    )
+    notes = arm_notes(motion, arm.params, loads)
+    return _Chain(dynamics=dyn, external_force_N=total, notes=notes)
+
+
+def arm_notes(
+    motion: Motion, params: ModelParameters, loads: Sequence[ExternalLoad] = ()
+) -> tuple[str, ...]:
+    """How the arm's dynamics are computed, for the results' metadata (empty for the paper's arm).
+
+    The segmented arm: its elbow torques are not balanced by the model's muscles, and the elbow is
+    straight where the motion has no elbow angles; each external load, by name and segment.
+    """
+    notes: list[str] = []
+    if params.segments is not None:
+        notes.append(
+            "the elbow's torques (tau_elbow_flexion_Nm, tau_pro_sup_Nm) are those the elbow's"
+            " muscles must provide: the model's muscles do not cross the elbow"
+        )
+        if not motion.has_elbow:
+            notes.append(f"motion {motion.name!r} has no elbow angles: elbow straight, forearm 0")
+    notes += [f"external load {load.name!r} on the {load.body}" for load in loads]
+    return tuple(notes)
 
 
 def _check_finite(motion: Motion, moments: np.ndarray) -> None:
@@ -204,6 +277,10 @@ def motion_slice(motion: Motion, start: int, stop: int) -> Motion:
         qd=motion.qd[start:stop],
         qdd=motion.qdd[start:stop],
         metadata={**motion.metadata, "frames": [start, stop]},
+        **{
+            f: None if getattr(motion, f) is None else getattr(motion, f)[start:stop]
+            for f in ELBOW_FIELDS
+        },
     )
 
 
@@ -217,6 +294,7 @@ def analyze_chunks(
     continuous: bool = True,
     options: RecruitmentOptions | None = None,
     timings: dict[str, float] | None = None,
+    loads: Sequence[ExternalLoad] = (),
 ) -> Iterator[Results]:
     """:func:`analyze` chunk by chunk (memory bounded by ``chunk_frames``), same numbers.
 
@@ -232,7 +310,8 @@ def analyze_chunks(
     arm = arm if arm is not None else ArmModel(params)
     state = None
     for start in range(0, motion.n_frames, chunk_frames):
-        part = motion_slice(motion, start, min(start + chunk_frames, motion.n_frames))
+        stop = min(start + chunk_frames, motion.n_frames)
+        part = motion_slice(motion, start, stop)
         res = analyze(
             part,
             params,
@@ -242,6 +321,7 @@ def analyze_chunks(
             options=options,
             timings=timings,
             wrap_state=state,
+            loads=[load.frames(start, stop) for load in loads],
         )
         state = res.wrap_end_state
         yield res

@@ -85,6 +85,11 @@ class Results:
             (W F = Q), shape (n,).
         wrap_end_state: the muscle paths' state at the last frame (to continue the sequence in
             the next chunk, see :func:`shoulder_pin.pipeline.analyze_chunks`); None if unknown.
+        tau_elbow: a segmented arm's joint torques (elbow_flexion, pro_sup), shape (n, 2)
+            [N m], by RNEA over the chain: what the elbow's muscles (not in the model) provide;
+            None for the rigid arm.
+        arm_notes: how the arm's dynamics were computed (the elbow's source, external loads),
+            for the metadata.
     """
 
     motion: Motion
@@ -103,6 +108,8 @@ class Results:
     com_acceleration: np.ndarray
     constraint_form: np.ndarray
     wrap_end_state: Any = None
+    tau_elbow: np.ndarray | None = None
+    arm_notes: tuple[str, ...] = ()
 
     @property
     def n_frames(self) -> int:
@@ -160,6 +167,12 @@ class Results:
             cols[f"L_{name}_mm"] = 1e3 * self.lengths_m[:, m]
         for m, name in enumerate(names):
             cols[f"wrapped_{name}"] = self.wrapped[:, m].astype(float)
+        if self.tau_elbow is not None:
+            elbow = self.motion.q_elbow
+            for j, joint in enumerate(("elbow_flexion", "pro_sup")):
+                angle = np.zeros(self.n_frames) if elbow is None else elbow[:, j]
+                cols[f"{joint}_deg"] = np.degrees(angle)
+                cols[f"tau_{joint}_Nm"] = self.tau_elbow[:, j]
         return cols
 
     def to_dataframe(self) -> pd.DataFrame:
@@ -216,17 +229,24 @@ class Results:
 
     def metadata(self) -> dict[str, Any]:
         """Provenance for files: motion, formulation and every parameter in force."""
-        return run_metadata(self.motion, self.params, self.formulation)
+        return run_metadata(self.motion, self.params, self.formulation, self.arm_notes)
 
 
-def run_metadata(motion: Motion, params: ModelParameters, formulation: str) -> dict[str, Any]:
-    """Provenance for files: motion (and its metadata), formulation, every parameter in force."""
+def run_metadata(
+    motion: Motion, params: ModelParameters, formulation: str, arm_notes: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """Provenance for files: motion (and its metadata), formulation, every parameter in force.
+
+    ``arm_notes`` (:func:`shoulder_pin.pipeline.arm_notes`: the elbow's source, external loads)
+    are added as ``arm_notes`` when there are any.
+    """
     return {
         "motion": motion.name,
         "motion_metadata": dict(motion.metadata),
         "formulation": formulation,
         "parameters_source": params.source,
         "parameters": params.summary(),
+        **({"arm_notes": list(arm_notes)} if arm_notes else {}),
     }
 
 

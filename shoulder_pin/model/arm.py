@@ -88,17 +88,11 @@ def urdf_string(params: ModelParameters) -> str:
     seg = params.segments
     parents = ["scapula", "plane_link", "elevation_link"]
     children = ["plane_link", "elevation_link", "humerus"]
-    joints = [
-        _joint(name, axis, parent, child)
-        for name, axis, parent, child in zip(EULER_JOINTS, _EULER_AXES, parents, children, strict=True)
-    ]
+    chain = zip(EULER_JOINTS, _EULER_AXES, parents, children, strict=True)
+    joints = [_joint(name, axis, parent, child) for name, axis, parent, child in chain]
     if seg is None:
-        humerus = _inertial(
-            params.arm_mass_kg,
-            params.com_distance_m,
-            (params.inertia_transverse_kgm2, params.inertia_longitudinal_kgm2)
-            + (params.inertia_transverse_kgm2,),
-        )
+        it, il = params.inertia_transverse_kgm2, params.inertia_longitudinal_kgm2
+        humerus = _inertial(params.arm_mass_kg, params.com_distance_m, (it, il, it))
         shaft, distal_links = HUMERUS_LENGTH_M, ""
         source = "shoulder_pin/data/default.toml"
     else:

@@ -36,6 +36,17 @@ def rot_y(angle: np.ndarray | float) -> np.ndarray:
     )
 
 
+def rot_z(angle: np.ndarray | float) -> np.ndarray:
+    """Rotation matrices about z, shape (..., 3, 3) for angles of shape (...) [rad]."""
+    a = np.asarray(angle, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    return np.stack(
+        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
+        -2,
+    )
+
+
 def humerus_rotation(q: np.ndarray) -> np.ndarray:
     """Orientation of the humerus in the fixed frame, R = Ry(phi) Rx(theta) Ry(psi).
 

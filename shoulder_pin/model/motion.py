@@ -33,6 +33,10 @@ class Motion:
         qd: their time derivatives, shape (n, 3) [rad/s].
         qdd: their second time derivatives, shape (n, 3) [rad/s^2].
         metadata: how the motion was made (formula, file, smoothing), for the results.
+        q_elbow: the elbow's angles (``elbow_flexion``, ``pro_sup``), shape (n, 2) [rad], for a
+            segmented arm; None: elbow straight and forearm at 0 (see :func:`with_elbow`).
+        qd_elbow: their time derivatives, shape (n, 2) [rad/s]; None with ``q_elbow``.
+        qdd_elbow: their second time derivatives, shape (n, 2) [rad/s^2]; None with ``q_elbow``.
     """
 
     name: str
@@ -41,6 +45,9 @@ class Motion:
     qd: np.ndarray
     qdd: np.ndarray
     metadata: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    q_elbow: np.ndarray | None = None
+    qd_elbow: np.ndarray | None = None
+    qdd_elbow: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = np.array(self.time_s, dtype=float, ndmin=1)
@@ -55,6 +62,20 @@ class Motion:
                     f"motion {self.name!r}: {field} has shape {a.shape}, expected ({n}, 3)"
                 )
             arrays[field] = a
+        elbow = [getattr(self, f) for f in ELBOW_FIELDS]
+        if any(e is not None for e in elbow):
+            if any(e is None for e in elbow):
+                raise MotionError(
+                    f"motion {self.name!r}: give q_elbow, qd_elbow and qdd_elbow together"
+                )
+            for field, e in zip(ELBOW_FIELDS, elbow, strict=True):
+                a = np.array(e, dtype=float)
+                if a.shape != (n, 2):
+                    raise MotionError(
+                        f"motion {self.name!r}: {field} has shape {a.shape}, expected ({n}, 2)"
+                        " (elbow_flexion, pro_sup)"
+                    )
+                arrays[field] = a
         for field, a in arrays.items():
             bad = ~np.isfinite(a)
             if bad.any():
@@ -72,6 +93,12 @@ class Motion:
                     f" (t = {t[frame - 1]:g} s then {t[frame]:g} s)"
                 )
         big = np.abs(arrays["q"]) > MAX_ABS_ANGLE_RAD
+        if "q_elbow" in arrays and np.any(np.abs(arrays["q_elbow"]) > MAX_ABS_ANGLE_RAD):
+            frame = int(np.argwhere(np.abs(arrays["q_elbow"]) > MAX_ABS_ANGLE_RAD)[0][0])
+            raise MotionError(
+                f"motion {self.name!r}: an elbow angle is beyond +-2 pi rad at frame {frame}"
+                " (degrees given where radians are expected?)"
+            )
         if big.any():
             frame, col = (int(i) for i in np.argwhere(big)[0])
             raise MotionError(
@@ -85,6 +112,11 @@ class Motion:
         object.__setattr__(self, "metadata", dict(self.metadata))
 
     @property
+    def has_elbow(self) -> bool:
+        """Whether the motion carries the elbow's angles (else: elbow straight)."""
+        return self.q_elbow is not None
+
+    @property
     def n_frames(self) -> int:
         """Number of frames."""
         return int(self.time_s.shape[0])
@@ -92,6 +124,39 @@ class Motion:
     def elevation_deg(self) -> np.ndarray:
         """Positive elevation of the humeral axis from the vertical, shape (n,) [deg]."""
         return elevation_deg(self.q)
+
+
+ELBOW_FIELDS: tuple[str, ...] = ("q_elbow", "qd_elbow", "qdd_elbow")
+"""The optional elbow fields of :class:`Motion`; columns (elbow_flexion, pro_sup)."""
+
+
+def with_elbow(motion: Motion, flexion_deg: float, pro_sup_deg: float = 0.0) -> Motion:
+    """The motion with the elbow held at a fixed angle (a built-in movement, for instance).
+
+    Args:
+        motion: the shoulder's movement (its elbow fields are replaced).
+        flexion_deg: elbow flexion, 0 = straight, > 0 brings the forearm forwards [deg].
+        pro_sup_deg: forearm rotation about its long axis [deg].
+
+    Returns:
+        The same motion with constant elbow angles (zero velocity and acceleration).
+    """
+    if not all(math.isfinite(x) and abs(x) <= 360.0 for x in (flexion_deg, pro_sup_deg)):
+        raise MotionError(
+            f"elbow angles ({flexion_deg!r}, {pro_sup_deg!r}) deg: must be finite, within +-360"
+        )
+    n = motion.n_frames
+    q_elbow = np.tile(np.radians([flexion_deg, pro_sup_deg]), (n, 1))
+    return dataclasses.replace(
+        motion,
+        metadata={
+            **motion.metadata,
+            "elbow": f"fixed: elbow_flexion {flexion_deg:g} deg, pro_sup {pro_sup_deg:g} deg",
+        },
+        q_elbow=q_elbow,
+        qd_elbow=np.zeros((n, 2)),
+        qdd_elbow=np.zeros((n, 2)),
+    )
 
 
 def elevation_deg(q: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ from shoulder_pin.model.parameter_fields import (
     set_key,
     tomllib,
 )
+from shoulder_pin.model.segments import SegmentedArm, with_segments
 from shoulder_pin.model.stability_parameters import StabilityParameters, stability_from_dict
 
 __all__ = [
@@ -112,6 +113,9 @@ class ModelParameters:
         load_distance_m: its distance from the joint centre along the humeral axis [m].
         stability: the ``[stability]`` section (glenoid border, constraint or penalty).
         source: where the parameters came from (file path or "default").
+        segments: the segmented arm (humerus, forearm, hand) of a file with ``[segments]``, or
+            None for the paper's rigid arm. With segments, the arm and load fields above describe
+            the straight arm (see :func:`shoulder_pin.model.segments.with_segments`).
     """
 
     name: str
@@ -134,6 +138,7 @@ class ModelParameters:
     stability: StabilityParameters
     source: str = "default"
     raw: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False, compare=False)
+    segments: SegmentedArm | None = None
 
     @property
     def muscle_names(self) -> tuple[str, ...]:
@@ -261,7 +266,7 @@ def load_parameters(
         raise ParameterError(f"{file}: not valid TOML: {exc}") from exc
     source = "default" if path is None else str(file)
     try:
-        params = parameters_from_dict(raw, source=source)
+        params = parameters_from_dict(_extended(raw), source=source)
     except ParameterError as exc:
         if path is None:
             raise
@@ -276,6 +281,34 @@ def _default_section(name: str) -> dict[str, Any]:
     return tomllib.loads(default_parameters_path().read_text(encoding="utf-8"))[name]
 
 
+def _merged(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in top.items():
+        old = out.get(key)
+        both = isinstance(old, Mapping) and isinstance(value, Mapping)
+        out[key] = _merged(old, value) if both else value
+    return out
+
+
+def _extended(raw: Mapping[str, Any]) -> Mapping[str, Any]:
+    """A file with ``extends = "default"``: its keys over the packaged default file's.
+
+    Over a file with ``[segments]``, the default's ``[arm]`` and ``load.distance_m`` are dropped
+    (the segments replace them).
+    """
+    if "extends" not in raw:
+        return raw
+    if raw["extends"] != "default":
+        raise ParameterError(
+            f'extends = {raw["extends"]!r}: only "default" (the packaged parameters) is known'
+        )
+    base = tomllib.loads(default_parameters_path().read_text(encoding="utf-8"))
+    if "segments" in raw:
+        base.pop("arm", None)
+        base.get("load", {}).pop("distance_m", None)
+    return _merged(base, {k: v for k, v in raw.items() if k != "extends"})
+
+
 def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelParameters:
     """Validate a parsed parameter file (nested dict in file units) and convert it to SI.
 
@@ -285,6 +318,8 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
     Raises:
         ParameterError: names the key at fault.
     """
+    original = raw
+    segments, raw = with_segments(raw)
     sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
     check_keys(raw, sections | {"stability"}, "<top level>")
     raw = {**raw, "stability": raw.get("stability", copy.deepcopy(_default_section("stability")))}
@@ -341,5 +376,6 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         load_distance_m=v["load.distance_m"],
         stability=stability,
         source=source,
-        raw=copy.deepcopy(dict(raw)),
+        raw=copy.deepcopy({**original, "stability": raw["stability"]}),
+        segments=segments,
     )

@@ -183,3 +183,50 @@ def segmented_arm_from_dict(
         inertia = tuple(float(mass * (g * length) ** 2) for g in gyr)
         segments.append(Segment(name, mass, length, f["com_fraction"] * length, inertia))
     return SegmentedArm(segments=tuple(segments), table=table, body_height_m=height)
+
+
+def with_segments(raw: Mapping[str, Any]) -> tuple[SegmentedArm | None, Mapping[str, Any]]:
+    """The segmented arm of a parsed parameter file, and the file as the rigid-arm parser reads it.
+
+    Without ``[segments]``: (None, raw). With it, ``[arm]`` and ``load.distance_m`` must be
+    absent: they are derived from the segments (the straight arm's weight, centre-of-mass
+    distance and inertias, the transverse ones averaged over x and z; the hand's centre of mass
+    with the elbow straight), so that every rigid-arm quantity of
+    :class:`~shoulder_pin.model.parameters.ModelParameters` describes the straight arm.
+
+    Raises:
+        ParameterError: both ``[arm]`` and ``[segments]``, or a bad segment key (named).
+    """
+    from shoulder_pin.model.parameter_fields import ranged
+
+    if "segments" not in raw:
+        return None, raw
+    if "arm" in raw:
+        raise ParameterError(
+            "[arm] and [segments] exclude each other: the segmented arm's mass, centre of mass and"
+            " inertia come from [segments] (remove [arm])"
+        )
+    load = raw.get("load")
+    if isinstance(load, Mapping) and "distance_m" in load:
+        raise ParameterError(
+            "load.distance_m: the segmented arm holds the load at the hand's centre of mass"
+            " (remove load.distance_m)"
+        )
+    body = raw.get("body")
+    if not isinstance(body, Mapping):
+        raise ParameterError("missing section [body] (the segments scale with body.weight_N)")
+    weight = ranged(body, "body.weight_N", 50.0, 5000.0, "N")
+    g = ranged(body, "body.gravity_mps2", 0.1, 100.0, "m/s^2")
+    arm = segmented_arm_from_dict(raw["segments"], weight, g)
+    mass, com, inertia = arm.straight_arm()
+    hand = arm.segment("hand")
+    derived = {
+        "weight_N": mass * g,
+        "com_distance_m": com,
+        "inertia_longitudinal_kgm2": float(inertia[1]),
+        "inertia_transverse_kgm2": float(0.5 * (inertia[0] + inertia[2])),
+    }
+    load_out = {**(load if isinstance(load, Mapping) else {})}
+    load_out["distance_m"] = arm.proximal_offsets_m()[2] + hand.com_m
+    rest = {k: v for k, v in raw.items() if k != "segments"}
+    return arm, {**rest, "arm": derived, "load": load_out}
