@@ -141,3 +141,61 @@ def with_load(params: ModelParameters, args: argparse.Namespace) -> ModelParamet
             except ParameterError as exc:
                 raise ParameterError(f"{flag} {value:g}: {exc}") from exc
     return params
+
+
+def add_arm_options(p: argparse.ArgumentParser) -> None:
+    """Add the elbow and external-load options (``--elbow-deg``, ``--loads``, ``--hand-force``)."""
+    g = p.add_argument_group("segmented arm and external loads")
+    g.add_argument(
+        "--elbow-deg",
+        type=finite_float(-360.0, 360.0),
+        default=None,
+        metavar="DEG",
+        help="elbow flexion held during a built-in movement (segmented arm: --params"
+        " shoulder_pin/data/segmented_arm.toml) [deg]; files give elbow_flexion themselves",
+    )
+    g.add_argument(
+        "--loads",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="external loads: an OpenSim ExternalLoads .xml, or a .mot/.sto with"
+        " <body>_force_vx.. columns (N, m, N m; ground frame)",
+    )
+    g.add_argument(
+        "--hand-force",
+        default=None,
+        metavar="FX,FY,FZ",
+        help="a constant force at the hand's grip point, fixed frame (x anterior, y up,"
+        " z lateral) [N]; its mass and inertia are not added (for those, --load-kg)",
+    )
+
+
+def arm_inputs(motion: Motion, args: argparse.Namespace) -> tuple[Motion, list]:
+    """The motion with ``--elbow-deg`` applied, and the loads of ``--loads``/``--hand-force``."""
+    from shoulder_pin.model.external_loads import ExternalLoad
+    from shoulder_pin.model.motion import with_elbow
+
+    if getattr(args, "elbow_deg", None) is not None:
+        if motion.metadata.get("kind") == "recorded":
+            raise MotionError(
+                "--elbow-deg applies to the built-in movements; a recorded motion's elbow comes"
+                " from its elbow_flexion and pro_sup columns"
+            )
+        motion = with_elbow(motion, args.elbow_deg)
+    loads: list = []
+    if getattr(args, "loads", None) is not None:
+        from shoulder_pin.io.external_loads import read_external_loads
+
+        loads += read_external_loads(args.loads, motion.time_s)
+    if getattr(args, "hand_force", None):
+        try:
+            force = [float(x) for x in args.hand_force.split(",")]
+        except ValueError:
+            force = []
+        if len(force) != 3 or not all(math.isfinite(x) for x in force):
+            raise ParameterError(
+                f"--hand-force {args.hand_force!r}: give three finite numbers FX,FY,FZ [N]"
+            )
+        loads.append(ExternalLoad(force_N=force, name="--hand-force"))
+    return motion, loads

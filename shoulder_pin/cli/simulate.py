@@ -8,7 +8,9 @@ from pathlib import Path
 from shoulder_pin.cli.messages import progress_bar, report_infeasible
 from shoulder_pin.cli.options import (
     MOTION_CHOICES,
+    add_arm_options,
     add_common,
+    arm_inputs,
     finite_float,
     int_at_least,
     parameters,
@@ -84,6 +86,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=0.0,
         help="subtracted from elv_angle to give phi [deg] (30: coronal-plane angles)",
     )
+    add_arm_options(p)
     add_common(p)
     p.set_defaults(func=run)
 
@@ -100,13 +103,14 @@ def output_names(motion_name: str, *, sto: bool) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Analyze one movement; stream DIR/<stem>.results.csv (and .results.sto with --sto)."""
     from shoulder_pin.io.output_set import OutputSet
-    from shoulder_pin.pipeline import analyze_to_files
+    from shoulder_pin.pipeline import analyze_to_files, arm_notes
     from shoulder_pin.results import run_metadata
 
     params = with_load(parameters(args), args)
-    motion = resolve_motion(args.motion, args.frames, args)
+    motion, loads = arm_inputs(resolve_motion(args.motion, args.frames, args), params, args)
+    notes = arm_notes(motion, params, loads)
     names = output_names(motion.name, sto=args.sto)
-    inputs = [args.params, *([args.motion] if Path(args.motion).exists() else [])]
+    inputs = [args.params, args.loads, *([args.motion] if Path(args.motion).exists() else [])]
     with OutputSet(args.out, names, force=args.force, inputs=inputs) as outputs:
         print(f"simulating {motion.name}: {motion.n_frames} frames", flush=True)
         with progress_bar(motion.n_frames, "frames") as progress:
@@ -117,9 +121,10 @@ def run(args: argparse.Namespace) -> int:
                 sto_path=outputs.path(names[1]) if args.sto else None,
                 chunk_frames=args.chunk_frames,
                 force=True,  # the staging directory is fresh; OutputSet checked the targets
-                metadata=run_metadata(motion, params, args.formulation),
+                metadata=run_metadata(motion, params, args.formulation, notes),
                 progress=progress,
                 formulation=args.formulation,
+                loads=loads,
             )
     for path in outputs.written:
         print(f"wrote {path}")
@@ -133,4 +138,6 @@ def run(args: argparse.Namespace) -> int:
         f"max joint reaction {s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg"
         f"{where}; {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
     )
+    for note in notes:
+        print(f"note: {note}")
     return report_infeasible(s, motion.name, args.strict)

@@ -48,6 +48,11 @@ YXY, theta < 0 for elevation). A column name ``"-"`` means "absent, 0". With the
 file without ``elv_angle`` or ``shoulder_rot`` reads them as 0 (logged, and listed in the
 metadata); a missing elevation column, or a missing explicitly named column, is an error.
 
+The elbow: MoBL-ARMS's ``elbow_flexion`` (0 = straight, > 0 flexed) and ``pro_sup`` columns are
+read when present, in the unit of the shoulder's columns, smoothed and differentiated with them,
+into ``Motion.q_elbow`` (an absent one of the two reads as 0); a segmented arm uses them. Without
+either column the elbow is straight, and ``metadata["elbow"]`` says so.
+
 Units: ``.mot``/``.sto`` files say ``inDegrees=yes|no``; without it, the SIMM text "Angles are in
 degrees" counts as yes; otherwise ``degrees`` must be given. CSV files take the units from the
 ``degrees`` argument, or from the column names if they all end in ``_deg`` or all in ``_rad``
@@ -97,6 +102,10 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_COLUMNS: tuple[str, str, str] = ("elv_angle", "shoulder_elv", "shoulder_rot")
 """MoBL-ARMS coordinate names: plane of elevation, elevation, axial rotation."""
+
+ELBOW_COLUMNS: tuple[str, str] = ("elbow_flexion", "pro_sup")
+"""MoBL-ARMS's elbow coordinates, read when present (a segmented arm uses them): elbow flexion
+(0 straight) and forearm pronation-supination, same unit as the shoulder's columns."""
 
 NO_COLUMN = "-"
 """A column name meaning "not in the file: 0"."""
@@ -268,6 +277,15 @@ def _resolve_columns(
             )
         resolved.append(found)
     return resolved, zeroed
+
+
+def _elbow_columns(table: TextTable, is_csv: bool) -> list[str | None]:
+    """Labels of the elbow's columns (:data:`ELBOW_COLUMNS`), None where absent."""
+    found: list[str | None] = []
+    for name in ELBOW_COLUMNS:
+        candidates = [name, name + "_deg", name + "_rad"] if is_csv else [name]
+        found.append(next((c for c in candidates if c in table.labels), None))
+    return found
 
 
 def _resolve_degrees(
@@ -461,6 +479,12 @@ def read_motion_file(
     ]
     _check_time(table, t)
     _check_range(table, labels, values, in_degrees)
+    elbow_labels = _elbow_columns(table, is_csv)
+    elbow_values = [
+        table.numeric_column(lab, finite=True) if lab is not None else np.zeros(table.n_rows)
+        for lab in elbow_labels
+    ]
+    _check_range(table, elbow_labels, elbow_values, in_degrees)
 
     scale = math.pi / 180.0 if in_degrees else 1.0
     plane, elevation, rotation = (v * scale for v in values)
@@ -476,6 +500,8 @@ def read_motion_file(
             f"{p}: 1 frame; the smoother ({options.method}) needs at least"
             f" {options.frames_needed(math.inf)} frames (more for a window longer than that)"
         )
+    if any(elbow_labels):
+        q_raw = np.column_stack([q_raw, *(v * scale for v in elbow_values)])
     t_u, q_u, dt, resampling = _uniform_grid(t, q_raw, options)
     need = options.frames_needed(dt)
     if t_u.size < need:
@@ -489,6 +515,10 @@ def read_motion_file(
             + f") needs at least {need} frames: give a longer recording or a shorter window"
         )
     q, qd, qdd = smooth_and_differentiate(q_u, dt, options)
+    elbow = {}
+    if any(elbow_labels):
+        elbow = {"q_elbow": q[:, 3:], "qd_elbow": qd[:, 3:], "qdd_elbow": qdd[:, 3:]}
+        q, qd, qdd = q[:, :3], qd[:, :3], qdd[:, :3]
 
     metadata: dict[str, Any] = {
         "kind": "recorded",
@@ -508,9 +538,14 @@ def read_motion_file(
         "resampling": resampling,
         "smoothing": options.describe(dt),
         "source_header": {k: v for k, v in table.header.items() if k != "comments"},
+        "elbow": (
+            f"columns {', '.join(lab or '- (0)' for lab in elbow_labels)}"
+            if any(elbow_labels)
+            else f"no {' or '.join(ELBOW_COLUMNS)} column: elbow straight, forearm at 0"
+        ),
     }
     try:
-        return Motion(name=p.name, time_s=t_u, q=q, qd=qd, qdd=qdd, metadata=metadata)
+        return Motion(name=p.name, time_s=t_u, q=q, qd=qd, qdd=qdd, metadata=metadata, **elbow)
     except MotionError as exc:
         raise MotionFileError(f"{p}: {exc}") from exc
 
@@ -524,7 +559,8 @@ def motion_to_mobl_deg(motion: Motion, plane_offset_deg: float = 0.0) -> dict[st
     """The MoBL-ARMS columns of a motion (the inverse of the reading mapping).
 
     Returns:
-        ``time`` [s] and ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], each shape (n,).
+        ``time`` [s] and ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], each shape (n,);
+        also ``elbow_flexion`` and ``pro_sup`` [deg] if the motion has the elbow's angles.
     """
     phi, theta, psi = motion.q.T
     elv_angle = phi + math.radians(plane_offset_deg)
@@ -533,6 +569,11 @@ def motion_to_mobl_deg(motion: Motion, plane_offset_deg: float = 0.0) -> dict[st
         "elv_angle": np.degrees(elv_angle),
         "shoulder_elv": np.degrees(-theta) + 0.0,  # + 0.0: no "-0.0" in the file
         "shoulder_rot": np.degrees(psi + elv_angle),
+        **(
+            {}
+            if motion.q_elbow is None
+            else {name: np.degrees(motion.q_elbow[:, j]) for j, name in enumerate(ELBOW_COLUMNS)}
+        ),
     }
 
 

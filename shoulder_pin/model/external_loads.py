@@ -6,13 +6,14 @@ at the glenohumeral centre) or in the segment's frame, on one segment: ``humerus
 or ``hand`` (the hand by default). :func:`spatial_forces` turns the loads into the spatial forces
 that RNEA takes (``pin.rnea(..., fext)``: per joint, in the joint's LOCAL frame).
 
-Segment frames (axes as in :mod:`shoulder_pin.model.segments`): the humerus' origin is the joint
-centre; the forearm's the elbow; the hand's is its **grip point**, where the load of
-``load.mass_kg`` sits (:func:`shoulder_pin.model.arm.load_point_m`): the hand's centre of mass on
-a segmented arm, ``load.distance_m`` down the humeral axis on the rigid arm (whose hand is a point
-of the humerus; a forearm load needs the segmented arm). A point (0, 0, 0) on the hand is
-therefore where ``--load-kg`` puts its mass: the weight of a mass m held in the hand is
-``ExternalLoad(force_N=(0, -m g, 0))`` (:func:`weight_in_hand`), without the mass's inertia.
+Segment frames (axes as in :mod:`shoulder_pin.model.segments`), as OpenSim's bodies: the humerus'
+origin is the joint centre, the forearm's the elbow, the hand's the wrist. The rigid arm has no
+elbow or wrist: its hand is the point ``load.distance_m`` down the humeral axis (the hand frame's
+origin there); a forearm load needs the segmented arm. Without a point, a load acts at the hand's
+**grip point**, where ``load.mass_kg`` sits (:func:`shoulder_pin.model.arm.load_point_m`: the
+hand's centre of mass on a segmented arm), or at the segment's origin: the weight of a mass m held
+in the hand is ``ExternalLoad(force_N=(0, -m g, 0))`` (:func:`weight_in_hand`), without the mass's
+inertia.
 """
 
 from __future__ import annotations
@@ -51,7 +52,8 @@ class ExternalLoad:
 
     Attributes:
         force_N: the force on the arm, fixed frame, shape (3,) (constant) or (n, 3) [N].
-        point_m: where it acts, shape (3,) or (n, 3) [m], in ``point_frame``.
+        point_m: where it acts, shape (3,) or (n, 3) [m], in ``point_frame``; None: the hand's
+            grip point, or the origin of the humerus' or forearm's frame.
         torque_Nm: a pure moment on the segment, fixed frame, shape (3,) or (n, 3) [N m].
         body: one of :data:`LOAD_BODIES`.
         point_frame: one of :data:`POINT_FRAMES`.
@@ -59,7 +61,7 @@ class ExternalLoad:
     """
 
     force_N: np.ndarray
-    point_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    point_m: np.ndarray | None = None
     torque_Nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     body: str = "hand"
     point_frame: str = "body"
@@ -77,6 +79,8 @@ class ExternalLoad:
                 f" {', '.join(POINT_FRAMES)}"
             )
         for field in ("force_N", "point_m", "torque_Nm"):
+            if getattr(self, field) is None:
+                continue
             a = np.array(getattr(self, field), dtype=float)
             if a.ndim not in (1, 2) or a.shape[-1] != 3:
                 raise ParameterError(
@@ -94,29 +98,31 @@ class ExternalLoad:
     @property
     def n_frames(self) -> int | None:
         """Number of frames of a per-frame load; None for a constant one."""
-        sizes = {a.shape[0] for a in (self.force_N, self.point_m, self.torque_Nm) if a.ndim == 2}
+        arrays = (self.force_N, self.point_m, self.torque_Nm)
+        sizes = {a.shape[0] for a in arrays if a is not None and a.ndim == 2}
         if len(sizes) > 1:
             raise ParameterError(f"external load {self.name!r}: columns of different lengths")
         return sizes.pop() if sizes else None
 
-    def at(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Force, point and torque on n frames, each shape (n, 3).
+    def at(self, n: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray]:
+        """Force, point (None: the default point) and torque on n frames, each shape (n, 3).
 
         Raises:
             ParameterError: a per-frame load with another number of frames (named).
         """
+        point = self.point_m
         return (
             _per_frame(f"{self.name!r} force_N", self.force_N, n),
-            _per_frame(f"{self.name!r} point_m", self.point_m, n),
+            None if point is None else _per_frame(f"{self.name!r} point_m", point, n),
             _per_frame(f"{self.name!r} torque_Nm", self.torque_Nm, n),
         )
 
     def frames(self, start: int, stop: int) -> ExternalLoad:
         """Frames start..stop-1 of a per-frame load (a constant load is returned as it is)."""
-        cut = {
-            f: getattr(self, f)[start:stop] if getattr(self, f).ndim == 2 else getattr(self, f)
-            for f in ("force_N", "point_m", "torque_Nm")
-        }
+        cut = {}
+        for f in ("force_N", "point_m", "torque_Nm"):
+            a = getattr(self, f)
+            cut[f] = a[start:stop] if a is not None and a.ndim == 2 else a
         return dataclasses.replace(self, **cut)
 
 
@@ -129,11 +135,12 @@ def weight_in_hand(mass_kg: float, gravity_mps2: float = 9.81) -> ExternalLoad:
 
 def segment_frames(
     arm: ArmModel, q: np.ndarray, q_elbow: np.ndarray | None
-) -> dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray]]:
-    """Per load body: (joint of the spherical model, R, origin, origin in the joint frame).
+) -> dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Per load body: (joint of the spherical model, R, origin, origin in the joint frame, grip).
 
-    R, shape (n, 3, 3), and the origin, shape (n, 3) [m], place the load frame in the fixed
-    frame; the last entry, shape (3,) [m], is the load frame's origin in the joint's frame.
+    R, shape (n, 3, 3), and the origin, shape (n, 3) [m], place the segment's frame in the fixed
+    frame; then the frame's origin in the joint's frame and the default point in the segment's
+    frame, each shape (3,) [m].
     """
     from shoulder_pin.model.arm import load_point_m
 
@@ -144,8 +151,8 @@ def segment_frames(
     seg = arm.params.segments
     if seg is None:
         return {
-            "humerus": (1, Rh, np.zeros((n, 3)), zero),
-            "hand": (1, Rh, Rh @ grip, grip),
+            "humerus": (1, Rh, np.zeros((n, 3)), zero, zero),
+            "hand": (1, Rh, Rh @ grip, grip, zero),
         }
     flex, pro = (np.zeros(n), np.zeros(n)) if q_elbow is None else np.asarray(q_elbow).T
     upper, fore = seg.segment("upper_arm").length_m, seg.segment("forearm").length_m
@@ -154,9 +161,9 @@ def segment_frames(
     Rhand = Rf @ rot_y(pro)
     wrist = elbow + Rf @ np.array([0.0, -fore, 0.0])
     return {
-        "humerus": (1, Rh, np.zeros((n, 3)), zero),
-        "forearm": (2, Rf, elbow, zero),
-        "hand": (3, Rhand, wrist + Rhand @ grip, grip),
+        "humerus": (1, Rh, np.zeros((n, 3)), zero, zero),
+        "forearm": (2, Rf, elbow, zero, zero),
+        "hand": (3, Rhand, wrist, zero, grip),
     }
 
 
@@ -190,11 +197,13 @@ def spatial_forces(
                 f"external load {load.name!r} on the {load.body}: the rigid arm has no forearm"
                 " (use a parameter file with [segments])"
             )
-        joint, R, origin, offset = frames[load.body]
+        joint, R, origin, offset, grip = frames[load.body]
         force, point, torque = load.at(n)
         RT = np.swapaxes(R, -1, -2)
         f_local = np.einsum("nij,nj->ni", RT, force)
-        if load.point_frame == "body":
+        if point is None:
+            r_local = np.broadcast_to(offset + grip, (n, 3))
+        elif load.point_frame == "body":
             r_local = offset + point
         else:
             r_local = offset + np.einsum("nij,nj->ni", RT, point - origin)
