@@ -163,3 +163,37 @@ def test_opensim_body_names_map_onto_our_segments():
     assert opensim_body("humerus_r") == "humerus"
     assert opensim_body("r_ulna") == "forearm" and opensim_body("radius") == "forearm"
     assert opensim_body("hand") == "hand" and opensim_body("thorax") is None
+
+
+def test_shipped_carry_example_is_what_the_generator_writes_now(tmp_path):
+    """data/example_carry.mot and the hand-load files equal write_example_carry() afresh."""
+    from shoulder_pin.io.example_carry import DATA, write_example_carry
+
+    for fresh in write_example_carry(tmp_path):
+        assert fresh.read_text() == (DATA / fresh.name).read_text(), fresh.name
+
+
+def test_cli_runs_the_segmented_arm_with_an_external_loads_file(tmp_path, capsys):
+    """The CLI with --params segmented_arm.toml --loads X.xml writes and notes the elbow torque."""
+    from shoulder_pin.cli import main
+    from shoulder_pin.io.csv_table import read_table_csv
+    from shoulder_pin.io.example_carry import DATA
+    from shoulder_pin.io.motion_files import read_motion_file
+
+    motion_file, xml = DATA / "example_carry.mot", DATA / "example_hand_load.xml"
+    args = ["simulate", str(motion_file), "--params", str(SEGMENTED), "--loads", str(xml)]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    assert "do not cross the elbow" in capsys.readouterr().out
+    cols, _ = read_table_csv(tmp_path / "example_carry.csv")
+    motion = read_motion_file(motion_file)
+    res = analyze(motion, load_parameters(SEGMENTED), loads=read_external_loads(xml, motion.time_s))
+    np.testing.assert_allclose(cols["tau_elbow_flexion_Nm"], res.tau_elbow[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(cols["elbow_flexion_deg"][-1], 70.0, atol=0.5)
+
+
+def test_cli_elbow_flag_needs_the_segmented_arm(tmp_path, capsys):
+    """--elbow-deg on the paper's rigid arm is one clear error (exit 2)."""
+    from shoulder_pin.cli import main
+
+    assert main(["simulate", "slow-abduction", "--elbow-deg", "90", "--out", str(tmp_path)]) == 2
+    assert "segmented arm" in capsys.readouterr().err

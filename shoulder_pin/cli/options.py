@@ -171,12 +171,19 @@ def add_arm_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def arm_inputs(motion: Motion, args: argparse.Namespace) -> tuple[Motion, list]:
+def arm_inputs(
+    motion: Motion, params: ModelParameters, args: argparse.Namespace
+) -> tuple[Motion, list]:
     """The motion with ``--elbow-deg`` applied, and the loads of ``--loads``/``--hand-force``."""
     from shoulder_pin.model.external_loads import ExternalLoad
     from shoulder_pin.model.motion import with_elbow
 
     if getattr(args, "elbow_deg", None) is not None:
+        if params.segments is None:
+            raise ParameterError(
+                "--elbow-deg needs a segmented arm (the paper's arm is one rigid body): add"
+                " --params shoulder_pin/data/segmented_arm.toml"
+            )
         if motion.metadata.get("kind") == "recorded":
             raise MotionError(
                 "--elbow-deg applies to the built-in movements; a recorded motion's elbow comes"
