@@ -184,7 +184,7 @@ def test_cli_runs_the_segmented_arm_with_an_external_loads_file(tmp_path, capsys
     args = ["simulate", str(motion_file), "--params", str(SEGMENTED), "--loads", str(xml)]
     assert main([*args, "--out", str(tmp_path)]) == 0
     assert "do not cross the elbow" in capsys.readouterr().out
-    cols, _ = read_table_csv(tmp_path / "example_carry.csv")
+    cols, _ = read_table_csv(tmp_path / "example_carry.results.csv")
     motion = read_motion_file(motion_file)
     res = analyze(motion, load_parameters(SEGMENTED), loads=read_external_loads(xml, motion.time_s))
     np.testing.assert_allclose(cols["tau_elbow_flexion_Nm"], res.tau_elbow[:, 0], rtol=1e-12)
