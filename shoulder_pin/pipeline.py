@@ -5,7 +5,7 @@ This is the one place that strings the steps together (see the data flow in the 
 Everything is vectorized over frames except Pinocchio's RNEA (a lean loop of ``pin.rnea``) and the
 PIQP solves of the frames whose pseudo-inverse solution violates a bound. Memory is linear in the
 number of frames; :func:`analyze_chunks` and :func:`analyze_to_csv` process long inputs in chunks
-(the muscle paths keep their side of the spheres across chunk boundaries) and give the same
+(a collinear frame at a chunk boundary takes its plane from the previous chunk) and give the same
 numbers as one :func:`analyze` call.
 """
 
@@ -79,7 +79,8 @@ def analyze(
         params: the model; None loads the packaged defaults.
         formulation: one of :data:`FORMULATIONS`.
         arm: a prebuilt :class:`ArmModel` for these parameters (reused across calls).
-        continuous: keep muscle paths on their side of the spheres from frame to frame.
+        continuous: break the ties of collinear frames with the neighbouring frame's plane
+            (the paths are the shortest at every frame either way).
         options: recruitment tolerances and solver settings.
         timings: if given, filled with the seconds spent in each of :data:`STAGES` (added to).
         wrap_state: the muscle paths' state at the frame before this motion's first one

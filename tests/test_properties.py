@@ -20,6 +20,7 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from reference import reference_qp
+from reference_paths import shortest_length
 
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
@@ -100,14 +101,15 @@ def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     st.floats(-2.0, 2.0),
     st.booleans(),
 )
-def test_continuous_path_keeps_its_side_and_is_lipschitz(
+def test_continuous_path_is_the_shortest_at_every_frame_and_is_lipschitz(
     do, di, ao, ai, r, co, ci, turn_o, turn_i, through_collinear
 ):
-    """Along a smooth random motion with continuous_axis: no NaN, no side flip, |dL| bounded.
+    """Along a smooth random motion with continuous_axis: the per-frame shortest path, Lipschitz.
 
-    Consecutive wrapped frames never have opposite normals, and |L_k - L_k-1| <= |dO| + |dI|:
-    the length's gradient with respect to each endpoint is a unit vector (first variation), and
-    the steps are small enough that the chords between frames stay outside the sphere.
+    Memory of earlier frames changes no length (it may only choose the plane at a tie), every
+    length is at most the independent reference's (the shortest, ``reference_paths``) and at
+    least it up to rounding, and |L_k - L_k-1| <= |dO| + |dI|: the shortest length is a distance,
+    1-Lipschitz in each endpoint. Tolerances are relative to the lengths involved.
     """
     n = 80
     O0 = _point(do, r, 0.05 + co)
@@ -117,12 +119,13 @@ def test_continuous_path_keeps_its_side_and_is_lipschitz(
     I = np.einsum("nij,j->ni", _rotation(np.array(ai), turn_i * s), I0)
     w = wrap_sphere(O, I, r, continuous_axis=0)
     assert np.all(np.isfinite(w.length)) and np.all(np.isfinite(w.normal))
-    both = w.wrapped[1:] & w.wrapped[:-1]
-    dots = np.sum(w.normal[1:] * w.normal[:-1], axis=1)
-    assert np.all(dots[both] >= 0.0)
+    assert np.array_equal(w.length, wrap_sphere(O, I, r).length)
+    scale = np.linalg.norm(O, axis=1) + np.linalg.norm(I, axis=1)  # bounds every length here
+    ref = np.array([shortest_length(O[k], I[k], r) for k in range(n)])
+    assert np.all(np.abs(w.length - ref) <= 1e-10 * scale)
     dL = np.abs(np.diff(w.length))
     bound = np.linalg.norm(np.diff(O, axis=0), axis=1) + np.linalg.norm(np.diff(I, axis=0), axis=1)
-    assert np.all(dL <= bound + 1e-12)
+    assert np.all(dL <= bound + 1e-12 * scale[1:])
 
 
 def _arc_margin(paths, params) -> np.ndarray:

@@ -111,16 +111,44 @@ def test_shortest_path_flips_side_at_the_collinear_pose():
     assert m[0] * m[-1] < 0
 
 
-def test_continuous_path_keeps_its_side_through_the_collinear_pose():
-    """Along a sequence the path keeps its side: length and moment arm are continuous there."""
-    O, I = _through_collinear()
-    w = wrap_sphere(O, I, R, continuous_axis=0)
+def test_continuous_path_is_the_shortest_at_every_frame_through_the_collinear_pose():
+    """Along a sequence the path is the per-frame shortest one: it changes side at the antipode."""
+    O, I = _through_collinear(n=400)
+    w, alone = wrap_sphere(O, I, R, continuous_axis=0), wrap_sphere(O, I, R)
+    assert np.array_equal(w.length, alone.length)
+    assert np.array_equal(w.normal, alone.normal)  # no exactly collinear frame here
     m = w.moment_at_insertion()[:, 2]
-    assert np.all(np.sign(m) == np.sign(m[0]))
-    assert np.max(np.abs(np.diff(m))) < 1e-12  # |m| = r all along, same direction
+    assert m[0] * m[-1] < 0
     dL = np.diff(w.length)
-    assert np.all(dL > 0) or np.all(dL < 0)  # monotone: the path grows on one side
-    assert np.max(np.abs(np.diff(dL))) < 1e-6  # no kink at the antipode
+    assert dL[0] > 0 > dL[-1]  # longest at the antipode, shorter either side
+
+
+def test_tie_at_an_exactly_collinear_frame_takes_the_plane_of_the_previous_frame():
+    """At the antipodal frame of a sequence the plane (and moment) continue the previous frame."""
+    O, I = _through_collinear(n=41)  # frame 20 is exactly antipodal: a tie between all planes
+    w = wrap_sphere(O, I, R, continuous_axis=0)
+    assert np.linalg.norm(np.cross(O[20], I[20])) < 1e-9 * np.linalg.norm(O[20]) ** 2
+    m = w.moment_at_insertion()
+    step = np.max(np.linalg.norm(np.diff(m[:20], axis=0), axis=1))
+    assert np.linalg.norm(m[20] - m[19]) <= 2.0 * step
+    assert np.sum(w.normal[20] * w.normal[19]) > 0.99
+    alone = wrap_sphere(O, I, R)
+    assert np.array_equal(w.length, alone.length)
+
+
+def test_sequence_starting_at_a_collinear_frame_takes_the_plane_of_the_next_frame():
+    """A tie at the first frame, with no earlier frame, is broken by the first later frame."""
+    O, I = _through_collinear(n=41)
+    w = wrap_sphere(O[20:], I[20:], R, continuous_axis=0)
+    assert np.sum(w.normal[0] * w.normal[1]) > 0.99
+    prev = wrap_sphere(
+        O[20:],
+        I[20:],
+        R,
+        continuous_axis=0,
+        previous=wrap_sphere(O[:20], I[:20], R, continuous_axis=0).end_state(),
+    )
+    assert np.sum(prev.normal[0] * w.normal[0]) < -0.99  # the other neighbour, the other side
 
 
 def test_exact_collinear_single_pose_is_deterministic():
@@ -173,19 +201,20 @@ def test_continuous_path_with_origin_and_insertion_in_one_direction_does_not_loo
     assert w.length == pytest.approx([r, r], rel=1e-12)
 
 
-def test_path_kept_on_the_long_side_does_not_snap_back():
-    """Carried past the collinear pose, the path stays wrapped when the short way unwraps.
+def test_path_leaving_the_collinear_pose_is_the_shortest_and_continuous():
+    """O and I start antipodal and turn apart in one plane: the short side, a Lipschitz length.
 
-    O and I start antipodal and turn apart in one plane: the kept (long) side's arc grows
-    smoothly. The side was reset from the shortest path's wrap state, so when the short way
-    stopped touching the sphere the path jumped to the straight segment (66 mm at once).
+    The path used to stay on the side it had, the long way round (wrapped although the straight
+    segment cleared the sphere); now each frame is the shortest path, the collinear first frame
+    takes the plane of the next one, and |L_k - L_k-1| <= |dO| + |dI|.
     """
     r, n = 0.03125, 80
     s = np.linspace(0.0, 1.0, n)
     O = 2.05 * r * np.stack([np.cos(-s), np.sin(-s), 0 * s], axis=1)
     I = 2.05 * r * np.stack([np.cos(np.pi + s), np.sin(np.pi + s), 0 * s], axis=1)
     w = wrap_sphere(O, I, r, continuous_axis=0)
-    assert w.wrapped.all()
+    assert np.array_equal(w.length, wrap_sphere(O, I, r).length)
+    assert not w.wrapped[-1]  # 2 rad apart at 2.05 r: the straight segment clears the sphere
     step = np.linalg.norm(np.diff(O, axis=0), axis=1) + np.linalg.norm(np.diff(I, axis=0), axis=1)
-    assert np.all(np.abs(np.diff(w.length)) <= step + 1e-12)
+    assert np.all(np.abs(np.diff(w.length)) <= step * (1.0 + 1e-12))
     assert np.all(np.sum(w.normal[1:] * w.normal[:-1], axis=1) > 0.99)

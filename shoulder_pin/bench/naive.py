@@ -1,7 +1,7 @@
 """The straightforward per-frame pipeline: the reference that the batched one is checked against.
 
 One frame at a time through the same per-frame math: spherical RNEA, Pinocchio's centre of mass,
-the muscle paths (side kept from the previous frame), the moment arms, then PIQP on the
+the muscle paths (ties broken by the previous frame), the moment arms, then PIQP on the
 null-space QP of EVERY frame (no pseudo-inverse shortcut), polished on PIQP's active set and
 KKT-checked, the engine (``solver="piqp"``) for the frames that does not verify, and the joint
 reaction. Body formulation (M = B F) only.

@@ -100,8 +100,10 @@ def muscle_paths(
     Args:
         params: the model.
         q: (phi, theta, psi), shape (n, 3) or (3,) [rad], in time order when ``continuous``.
-        continuous: keep each path on its side of its sphere from frame to frame (through
-            collinear poses); False treats every frame alone (shortest path).
+        continuous: treat q as a sequence in time: where a path's origin, insertion and sphere
+            centre are collinear (a tie, every plane equally short), take the plane of the
+            neighbouring frame. Every path is the shortest at every frame either way; False
+            breaks ties by a fixed plane.
         scapula_q: angles that set the scapula (default: the rhythm follows q).
         previous: with ``continuous``, the wrap state of the frame before q[0]
             (``paths.wrap.end_state()`` of the previous chunk), so that chunks join seamlessly.

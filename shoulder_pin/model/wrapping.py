@@ -9,12 +9,16 @@ great-circle arc in the plane through O, I and the centre: its length is
 with gamma the angle from O to I about the plane normal. The straight segment is taken when that
 arc angle is <= 0.
 
-When O, I and the centre become collinear (gamma -> pi) the plane is undefined and the shortest
-path jumps from one side of the sphere to the other. Along a sequence of frames,
-``continuous_axis`` keeps the side the path had (the plane normal stays continuous; past the
-collinear pose the path is the longer geodesic on the same side, as a real muscle would stay on its
-side of the humeral head). At an exactly collinear single pose the side is chosen by a fixed,
-documented rule (the normal closest to ``fallback_normal``).
+The path is the shortest one at every sample, whatever the neighbouring frames do: a frictionless
+cable on the longer arc is in unstable equilibrium and slips to the short side, and the paper,
+OpenSim and other tools compute the shortest path. Where O, I and the centre are collinear with the
+centre between them (gamma = pi), every plane through the line gives the same, shortest, length:
+that is the only place where the choice of plane is free. Along a sequence of frames
+(``continuous_axis``) such a tie is broken by the neighbouring frame's plane, so that the normal,
+the tangent points and the moment arms at the collinear frame are continuous with a neighbour; a
+single pose takes the fixed, documented plane closest to ``fallback_normal``. Passing through a
+collinear pose the length is continuous and the path changes side (its moment arm jumps), as the
+shortest path must.
 
 All inputs broadcast: points of shape (..., 3) and radii of shape (...).
 """
@@ -36,11 +40,11 @@ DEFAULT_FALLBACK_NORMAL = np.array([1.0, 0.0, 0.0])
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class WrapState:
-    """What the side-keeping rule needs from the frame before a chunk of frames.
+    """What the tie-breaking rule needs from the frame before a chunk of frames.
 
     Attributes:
-        normal: the previous frame's plane normal (after side keeping), shape (..., 3).
-        wrapped: whether the previous frame's path (on its kept side) touched the sphere, (...).
+        normal: the previous frame's plane normal, shape (..., 3).
+        wrapped: whether the previous frame's path touched the sphere, shape (...).
     """
 
     normal: np.ndarray
@@ -84,7 +88,8 @@ class SphereWrap:
         """The state at the last sample along ``axis``, to continue the sequence in another call.
 
         Pass it as ``previous`` to :func:`wrap_sphere` on the next chunk of frames: the result
-        is then the same as one call on all frames (the side of every path is kept).
+        is then the same as one call on all frames (a collinear first frame takes its plane from
+        the previous chunk's last frame).
         """
         return WrapState(
             normal=np.take(self.normal, -1, axis=axis % self.length.ndim),
@@ -139,48 +144,46 @@ def _fallback_normal(u_origin: np.ndarray, preferred: np.ndarray) -> np.ndarray:
     return _unit(np.where(weak, alt, n))
 
 
-def _keep_side(
-    sign_flip: np.ndarray,
-    gamma: np.ndarray,
-    alpha_sum: np.ndarray,
+def _project_normal(
+    neighbour: np.ndarray, u_origin: np.ndarray, fallback: np.ndarray
+) -> np.ndarray:
+    """The unit normal perpendicular to u_origin closest to ``neighbour`` (else ``fallback``)."""
+    n = neighbour - np.sum(neighbour * u_origin, -1, keepdims=True) * u_origin
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.where(norm > 1e-6, n / np.where(norm > 0.0, norm, 1.0), fallback)
+
+
+def _break_ties(
+    n: np.ndarray,
+    collinear: np.ndarray,
+    u_origin: np.ndarray,
     axis: int,
-    wrapped_before: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signs (+-1) that keep the plane normal continuous along ``axis`` while the path wraps.
+    previous_normal: np.ndarray | None,
+) -> np.ndarray:
+    """Normals of the collinear frames taken from their neighbours along ``axis``.
 
-    sigma_k = sigma_{k-1} * f_k where frame k-1 was wrapped on its kept side, else +1 (a straight
-    path has no side to keep); f_k = sign(n_k . n_{k-1}) of the raw normals (for k = 0, against
-    the previous chunk's kept normal, used when ``wrapped_before`` is given). On a kept side
-    sigma = -1 the arc goes the long way, gamma' = 2 pi - gamma, and the frame is wrapped if
-    gamma' > alpha_O + alpha_I: the wrap state is that of the kept side, not of the shortest path
-    (else a path carried past the collinear pose would snap back when the short way unwraps).
-    Where no normal flips (the usual case) sigma = 1 everywhere and nothing loops; otherwise one
-    pass over the frames (vectorized over the other axes).
-
-    Returns:
-        sigma, the kept-side angle gamma' and the kept-side wrap state, all shaped like gamma.
+    At a collinear frame every plane through the line is a shortest path (a tie): take the plane
+    closest to the previous frame's (already chosen) plane, or to ``previous_normal`` for the
+    first frame; a sequence that starts collinear takes the first later frame that is not. Other
+    frames keep their own (shortest-path) normal. One pass over the frames that are collinear.
     """
-    f = np.moveaxis(sign_flip, axis, 0)
-    g = np.moveaxis(gamma, axis, 0)
-    al = np.moveaxis(np.broadcast_to(alpha_sum, gamma.shape), axis, 0)
-    first_flip = wrapped_before is not None and bool(np.any(f[0] < 0))
-    if not first_flip and not np.any(f[1:] < 0):
-        return np.ones(gamma.shape), gamma, gamma - np.broadcast_to(alpha_sum, gamma.shape) > 0.0
-    sigma = np.ones(g.shape)
-    wrapped = np.zeros(g.shape, dtype=bool)
-    for k in range(g.shape[0]):
-        if k:
-            sigma[k] = np.where(wrapped[k - 1], sigma[k - 1] * f[k], 1.0)
-        elif wrapped_before is not None:
-            sigma[0] = np.where(wrapped_before, f[0], 1.0)
-        gk = np.where(sigma[k] > 0.0, g[k], 2.0 * np.pi - g[k])
-        wrapped[k] = gk - al[k] > 0.0
-    kept_gamma = np.where(sigma > 0.0, g, 2.0 * np.pi - g)
-    return (
-        np.moveaxis(sigma, 0, axis),
-        np.moveaxis(kept_gamma, 0, axis),
-        np.moveaxis(wrapped, 0, axis),
-    )
+    n = np.moveaxis(n.copy(), axis, 0)
+    col = np.moveaxis(collinear, axis, 0)
+    uo = np.moveaxis(u_origin, axis, 0)
+    for k in np.flatnonzero(col.reshape(col.shape[0], -1).any(axis=1)):
+        sel = col[k]
+        if k > 0:
+            neighbour = n[k - 1][sel]
+        elif previous_normal is not None:
+            neighbour = np.broadcast_to(previous_normal, n.shape[1:])[sel]
+        else:  # the first later frame that is not collinear (its own normal), if any
+            later = ~col
+            first = np.argmax(later, axis=0)
+            found = later.any(axis=0)
+            ahead = np.take_along_axis(n, first[None, ..., None], axis=0)[0]
+            neighbour = np.where(found[..., None], ahead, n[0])[sel]
+        n[k][sel] = _project_normal(neighbour, uo[k][sel], n[k][sel])
+    return np.moveaxis(n, 0, axis)
 
 
 def wrap_sphere(
@@ -199,12 +202,15 @@ def wrap_sphere(
         origin: O, shape (..., 3) [m], in any frame whose origin is the sphere's centre.
         insertion: I, shape (..., 3) [m], same frame.
         radius: r, shape broadcastable to (...) [m].
-        continuous_axis: the axis of (...) that is a sequence of frames in time; the path then
-            keeps its side of the sphere through collinear poses. None treats every sample alone.
-        fallback_normal: the preferred plane normal where O, I and the centre are exactly collinear.
+        continuous_axis: the axis of (...) that is a sequence of frames in time; at a collinear
+            frame (a tie between planes) the plane is then taken from the neighbouring frame.
+            The path is the shortest at every sample either way; None treats every sample alone.
+        fallback_normal: the preferred plane normal where O, I and the centre are exactly
+            collinear and no neighbouring frame decides.
         names: labels of the last axis of (...) (muscle names), used in error messages.
         previous: with ``continuous_axis``, the state of the frame just before the first one
-            (:meth:`SphereWrap.end_state` of the previous chunk); None starts a new sequence.
+            (:meth:`SphereWrap.end_state` of the previous chunk); None starts a new sequence
+            (a collinear first frame then takes the plane of the first later frame that is not).
 
     Returns:
         The paths, as a :class:`SphereWrap`.
@@ -245,27 +251,9 @@ def wrap_sphere(
     # would make an antipodal pose -pi (a straight path through the sphere).
     gamma = np.arctan2(sin_g, cos_g)
     wrapped = gamma - alpha_o - alpha_i > 0.0
-    if (
-        continuous_axis is not None
-        and shape
-        and (shape[continuous_axis] > 1 or previous is not None)
-    ):
+    if continuous_axis is not None and shape and collinear.any():
         ax = continuous_axis % len(shape)
-        if previous is not None:  # the frame before: its normal is already side-kept
-            n_before = np.concatenate(
-                [np.expand_dims(previous.normal, ax), np.delete(n, -1, axis=ax)], axis=ax
-            )
-        else:
-            n_before = np.roll(n, 1, axis=ax)
-        flip = np.where(np.sum(n * n_before, -1) < 0.0, -1.0, 1.0)
-        sigma, gamma, wrapped = _keep_side(
-            flip,
-            gamma,
-            alpha_o + alpha_i,
-            ax,
-            None if previous is None else previous.wrapped,
-        )
-        n = n * sigma[..., None]
+        n = _break_ties(n, collinear, uo, ax, None if previous is None else previous.normal)
     arc = np.where(wrapped, gamma - alpha_o - alpha_i, 0.0)
     t_o = r[..., None] * _rotate_in_plane(uo, n, alpha_o)
     t_i = r[..., None] * _rotate_in_plane(ui, n, -alpha_i)
