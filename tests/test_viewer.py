@@ -165,7 +165,8 @@ def test_drawn_paths_are_the_wrapping_points(offline: ShoulderViewer, results, p
             np.testing.assert_allclose(drawn, paths[k, m], atol=1e-7)  # float32 [m]
             T = _world(scene, path)
             world = drawn @ T[:3, :3].T + T[:3, 3]
-            expected = paths[k, m] @ DISPLAY_ROTATION.T + root_transform()[:3, 3]
+            shift = scene["/meshcat/shoulder"]["transform"][:3, 3]  # the camera's framing
+            expected = paths[k, m] @ DISPLAY_ROTATION.T + shift
             np.testing.assert_allclose(world, expected, atol=1e-7)
             assert colour == colour_int(force_colour(results.F_pct_max[k, m]))
 

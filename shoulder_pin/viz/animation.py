@@ -20,7 +20,8 @@ from meshcat.animation import Animation
 
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.results import Results
-from shoulder_pin.viz.scene import draw_muscles, frame_transforms, set_moving_nodes
+from shoulder_pin.viz.overlay import frame_rows, set_readout, status_text
+from shoulder_pin.viz.scene import TOGGLED, draw_muscles, frame_transforms, set_moving_nodes
 
 logger = logging.getLogger(__name__)
 
@@ -133,20 +134,26 @@ def build_animation(
                 anim.at_frame(node, int(keys[-1]) + 1).set_property("visible", "boolean", False)
     for j, k in enumerate(frame_of_key):
         bw = float(results.R_bw_pct[k])
-        moving = frame_transforms(params, results.motion.q[k], results.R[k], bw)
+        infeasible = status_text(results.status[k]) != "solved"
+        moving = frame_transforms(params, results.motion.q[k], results.R[k], bw, infeasible)
         for path, T, scale, visible in moving:
             with anim.at_frame(root[path], j) as f:
                 f.set_transform(T)
                 if scale is not None:
                     f.set_property("scale", "vector3", scale)
-                if path == "reaction":
+                if path in TOGGLED:
                     f.set_property("visible", "boolean", visible)
     first = int(frame_of_key[0])
     set_moving_nodes(
         root,
         frame_transforms(
-            params, results.motion.q[first], results.R[first], float(results.R_bw_pct[first])
+            params,
+            results.motion.q[first],
+            results.R[first],
+            float(results.R_bw_pct[first]),
+            status_text(results.status[first]) != "solved",
         ),
     )
+    set_readout(root, frame_rows(results, frame_of_key, points), fps)
     logger.info("animation: %d keyframes at %g fps, %d distinct frames", n_keys, fps, distinct.size)
     return anim

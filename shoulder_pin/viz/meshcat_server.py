@@ -13,6 +13,8 @@ from __future__ import annotations
 import asyncio
 import logging
 import threading
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -93,17 +95,41 @@ class _QuietWebSocketHandler(WebSocketHandler):
         logger.debug("browser disconnected")
 
 
+class _PageHandler(tornado.web.RequestHandler):
+    """Meshcat's page (``index.html``) passed through ``page_filter`` (our overlay)."""
+
+    def initialize(self, page_filter: Callable[[str], str]) -> None:
+        self.page_filter = page_filter
+
+    def get(self) -> None:
+        page = (Path(VIEWER_ROOT) / VIEWER_HTML).read_text(encoding="utf-8")
+        self.set_header("Content-Type", "text/html; charset=utf-8")
+        self.set_header("Cache-Control", "no-store")
+        self.write(self.page_filter(page))
+
+
 class _Bridge(ZMQWebSocketBridge):
     """Meshcat's ZMQ <-> websocket bridge with our binding: web on ``host``, ZMQ on loopback."""
 
-    def __init__(self, host: str, sockets: list[Any], port: int, context: zmq.Context) -> None:
+    def __init__(
+        self,
+        host: str,
+        sockets: list[Any],
+        port: int,
+        context: zmq.Context,
+        page_filter: Callable[[str], str],
+    ) -> None:
         self._sockets = sockets
         self._context = context
+        self._page_filter = page_filter
         super().__init__(zmq_url="tcp://127.0.0.1", host=host, port=port)
 
     def make_app(self) -> tornado.web.Application:
+        page = {"page_filter": self._page_filter}
         return _Application(
             [
+                (r"/static/", _PageHandler, page),
+                (rf"/static/{VIEWER_HTML}", _PageHandler, page),
                 (
                     r"/static/(.*)",
                     StaticFileHandlerNoCache,
@@ -139,8 +165,15 @@ def _bind(host: str, port: int | None) -> tuple[list[Any], int]:
 class ServerThread:
     """The Meshcat bridge running on its own asyncio loop in a thread of this process."""
 
-    def __init__(self, host: str, port: int | None, context: zmq.Context) -> None:
+    def __init__(
+        self,
+        host: str,
+        port: int | None,
+        context: zmq.Context,
+        page_filter: Callable[[str], str] = lambda page: page,
+    ) -> None:
         sockets, self.port = _bind(host, port)
+        self._page_filter = page_filter
         self.host = host
         self._ready = threading.Event()
         self._error: BaseException | None = None
@@ -160,7 +193,7 @@ class ServerThread:
             self._loop = asyncio.get_running_loop()
             self._stop = asyncio.Event()
             try:
-                self.bridge = _Bridge(self.host, sockets, self.port, context)
+                self.bridge = _Bridge(self.host, sockets, self.port, context, self._page_filter)
             except BaseException as exc:
                 for s in sockets:
                     s.close()

@@ -40,7 +40,7 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.arm import HUMERUS_LENGTH_M, ArmModel
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
 
@@ -79,7 +79,17 @@ _CAMERA_TARGET_MODEL_M = np.array([0.0, -0.025, 0.0])
 muscles (origins medial on the scapula, insertions lateral on the humerus)."""
 _CAMERA_OFFSET_MODEL_M = np.array([0.18, 0.05, 0.11])
 """Camera position relative to the target, model fixed frame [m]: antero-lateral, a bit above,
-0.22 m away (Meshcat's 75 deg field of view then spans about 0.34 m vertically)."""
+0.22 m away; :func:`framing` keeps the direction and sets the distance."""
+
+CAMERA_FOV_DEG = 75.0
+"""Meshcat's default vertical field of view [deg]."""
+
+INFEASIBLE_RGB = 0xD00000
+INFEASIBLE_HALO_RADIUS_M = 0.045
+"""The red halo around the joint shown on infeasible frames [m]."""
+
+TOGGLED = ("reaction", "infeasible")
+"""Moving nodes whose visibility changes from frame to frame."""
 
 
 def force_colour(pct_max: np.ndarray | float) -> np.ndarray:
@@ -113,14 +123,39 @@ def homogeneous(rotation: np.ndarray | None = None, translation: Any = None) -> 
     return T
 
 
-def root_transform() -> np.ndarray:
+def root_transform(target_model_m: np.ndarray | None = None) -> np.ndarray:
     """Transform of the display root ``shoulder``: Meshcat world <- model fixed frame, (4, 4).
 
     The rotation is :data:`DISPLAY_ROTATION`; the translation puts the point the camera orbits
-    about (a little below and lateral of the joint centre) at Meshcat's world origin, since
-    Meshcat's orbit controls look at the world origin.
+    about (``target_model_m``, model fixed frame [m]; default a little below the joint centre)
+    at Meshcat's world origin, since Meshcat's orbit controls look at the world origin.
     """
-    return homogeneous(DISPLAY_ROTATION, -DISPLAY_ROTATION @ _CAMERA_TARGET_MODEL_M)
+    target = _CAMERA_TARGET_MODEL_M if target_model_m is None else np.asarray(target_model_m)
+    return homogeneous(DISPLAY_ROTATION, -DISPLAY_ROTATION @ target)
+
+
+def framing(points_model_m: np.ndarray, margin: float = 1.08) -> tuple[np.ndarray, float]:
+    """Camera target and distance that keep every given point in view.
+
+    Args:
+        points_model_m: points to keep in view, shape (..., 3) [m], model fixed frame.
+        margin: distance factor beyond the bounding sphere's fit [-].
+
+    Returns:
+        target (the bounding box centre), shape (3,) [m], and the camera's distance from it [m]:
+        the bounding sphere about the target fills the vertical field of view.
+    """
+    p = np.asarray(points_model_m, dtype=float).reshape(-1, 3)
+    p = p[np.isfinite(p).all(axis=1)]
+    target = (p.min(axis=0) + p.max(axis=0)) / 2
+    radius = float(np.linalg.norm(p - target, axis=1).max())
+    return target, margin * max(radius, 0.05) / math.sin(math.radians(CAMERA_FOV_DEG) / 2)
+
+
+def arm_extent_points(q: np.ndarray) -> np.ndarray:
+    """Points of the drawn humerus (head top, shaft end) at poses q (n, 3) [rad]: (n, 2, 3) [m]."""
+    ends = np.array([[0.0, 0.03, 0.0], [0.0, -HUMERUS_LENGTH_M, 0.0]])
+    return np.einsum("nij,kj->nki", humerus_rotation(np.atleast_2d(q)), ends)
 
 
 def _rotation_y_to(u: np.ndarray) -> np.ndarray:
@@ -187,7 +222,6 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
     root = vis["shoulder"]
     vis["/Axes"].set_property("visible", False)
     vis["/Grid"].set_property("visible", False)  # it would cut through the shoulder
-    root.set_transform(root_transform())
     root["thorax_triad"].set_object(mg.triad(0.05))
 
     plate = mg.Box([0.004, 0.10, 0.10])  # scapular plane y-z, medial of the glenoid
@@ -229,22 +263,48 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
         mg.Cylinder(0.012, radiusTop=0.0, radiusBottom=0.007),
         mg.MeshLambertMaterial(color=REACTION_COLOUR),
     )
-    frame_camera(vis)
+    root["infeasible"].set_object(
+        mg.Sphere(INFEASIBLE_HALO_RADIUS_M),
+        mg.MeshLambertMaterial(color=INFEASIBLE_RGB, opacity=0.35, depthWrite=False),
+    )
+    root["infeasible"].set_property("visible", False)
+    rest = muscle_paths_points_at_rest(params)
+    frame_camera(vis, *framing(np.concatenate([rest, arm_extent_points(np.zeros(3))[0]])))
 
 
-def frame_camera(vis: meshcat.Visualizer) -> None:
-    """Point the camera at the shoulder so the arm and muscles fill the view."""
+def muscle_paths_points_at_rest(params: ModelParameters) -> np.ndarray:
+    """Origins and insertions at q = 0, shape (2 n_muscles, 3) [m] (for the first framing)."""
+    return np.concatenate([params.origins_scapula_m, params.insertions_humerus_m])
+
+
+def frame_camera(
+    vis: meshcat.Visualizer,
+    target_model_m: np.ndarray | None = None,
+    distance_m: float | None = None,
+) -> None:
+    """Aim the camera at ``target_model_m`` from ``distance_m`` (default: the shoulder, 0.22 m).
+
+    The camera looks from the antero-lateral, slightly superior direction of
+    ``_CAMERA_OFFSET_MODEL_M``; use :func:`framing` to get a target and distance that keep a
+    whole movement in view.
+    """
     # Meshcat's camera sits in its "rotated" frame, three.js y up: its axes are those of our
     # model frame (x, y, z)_three = (x, -z, y)_meshcat = model (x, y, z). The orbit target
-    # is the world origin, where root_transform() puts _CAMERA_TARGET_MODEL_M.
+    # is the world origin, where root_transform() puts the target.
+    vis["shoulder"].set_transform(root_transform(target_model_m))
+    offset = _CAMERA_OFFSET_MODEL_M
+    if distance_m is not None:
+        offset = offset / np.linalg.norm(offset) * distance_m
     vis["/Cameras/default"].set_transform(np.eye(4))
-    vis["/Cameras/default/rotated/<object>"].set_property(
-        "position", [float(x) for x in _CAMERA_OFFSET_MODEL_M]
-    )
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [float(x) for x in offset])
 
 
 def frame_transforms(
-    params: ModelParameters, q: np.ndarray, R: np.ndarray | None, R_bw_pct: float | None
+    params: ModelParameters,
+    q: np.ndarray,
+    R: np.ndarray | None,
+    R_bw_pct: float | None,
+    infeasible: bool = False,
 ) -> Iterator[tuple[str, np.ndarray, list[float] | None, bool]]:
     """(path below ``shoulder``, transform, scale or None, visible) of every moving node.
 
@@ -253,6 +313,7 @@ def frame_transforms(
         q: (phi, theta, psi), shape (3,) [rad].
         R: joint reaction on the humerus, fixed frame, shape (3,) [N]; None hides the arrow.
         R_bw_pct: its magnitude [% BW] (the arrow's length, :data:`REACTION_SCALE_M_PER_PCT_BW`).
+        infeasible: show the red halo of an infeasible frame.
     """
     yield "scapula", homogeneous(rot_x(params.scapular_ratio * q[1])), None, True
     yield "humerus", homogeneous(humerus_rotation(q)), None, True
@@ -265,6 +326,7 @@ def frame_transforms(
     yield "reaction", homogeneous(_rotation_y_to(u)), None, visible
     yield "reaction/shaft", homogeneous(translation=[0, shaft / 2, 0]), [1.0, shaft, 1.0], True
     yield "reaction/head", homogeneous(translation=[0, shaft + head / 2, 0]), None, True
+    yield "infeasible", np.eye(4), None, infeasible
 
 
 def set_moving_nodes(
@@ -275,7 +337,7 @@ def set_moving_nodes(
     for path, T, scale, visible in transforms:
         node = root[path]
         node.set_transform(T if scale is None else T @ np.diag([*scale, 1.0]))
-        if path == "reaction":
+        if path in TOGGLED:
             node.set_property("visible", visible)
 
 

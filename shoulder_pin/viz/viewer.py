@@ -37,6 +37,14 @@ from shoulder_pin.viz.meshcat_server import (
     decode_scene_data,
     scene_tree_dict,
 )
+from shoulder_pin.viz.overlay import (
+    frame_rows,
+    label_points,
+    readout_row,
+    set_readout,
+    status_text,
+    with_overlay,
+)
 from shoulder_pin.viz.scene import (
     COLOUR_STOPS,
     DISPLAY_ROTATION,
@@ -45,12 +53,14 @@ from shoulder_pin.viz.scene import (
     REACTION_SCALE_M_PER_PCT_BW,
     TUBE_RADIUS_M,
     TUBE_SIDES,
+    arm_extent_points,
     build_scene,
     colour_int,
     draw_muscles,
     force_colour,
     frame_camera,
     frame_transforms,
+    framing,
     root_transform,
     set_moving_nodes,
     tube_mesh,
@@ -110,12 +120,15 @@ class ShoulderViewer:
         self._closed = False
         self._animated = False
         self._paths_cache: tuple[Results, np.ndarray] | None = None
+        self._muscle_key = [(m.name, m.long_name) for m in self.params.muscles]
         if open_server:
             if host not in ("127.0.0.1", "localhost", "::1"):
                 logger.warning("the viewer listens on %s: reachable from other machines", host)
             self._context = zmq.Context()
             try:
-                self._server = ServerThread(host, port, self._context)
+                self._server = ServerThread(
+                    host, port, self._context, lambda page: with_overlay(page, self._muscle_key)
+                )
                 host_url = f"[{host}]" if ":" in host else host
                 web_url = f"http://{host_url}:{self._server.port}/static/"
                 self._window: Any = ZmqWindow(self._server.zmq_url, web_url, self._context)
@@ -201,13 +214,29 @@ class ShoulderViewer:
         pct = np.zeros(self.params.n_muscles) if F is None else 100.0 * F / self.params.f_max_N
         bw = None if R is None else 100.0 * float(np.linalg.norm(R)) / self.params.body_weight_N
         self._draw(q, points, pct, R, bw)
+        set_readout(self.root, [readout_row(None, q, bw, "pose", label_points(points))])
 
     def _points(self, results: Results) -> np.ndarray:
-        """Polylines of every frame of a motion, continuous as in the analysis, (n, m, k, 3)."""
+        """Polylines of every frame of a motion, continuous as in the analysis, (n, m, k, 3).
+
+        A new analysis also frames the camera on everything it will draw: the arm, the muscles
+        and the reaction arrow over the whole movement.
+        """
         if self._paths_cache is None or self._paths_cache[0] is not results:
             paths = muscle_paths(self.params, results.motion.q, continuous=True)
             self._paths_cache = (results, paths.points(N_ARC))
+            self.frame_motion(results)
         return self._paths_cache[1]
+
+    def frame_motion(self, results: Results) -> None:
+        """Aim the camera so that the whole arm stays in view over the whole movement."""
+        points = self._points(results)
+        R = np.asarray(results.R, dtype=float)
+        norm = np.linalg.norm(R, axis=1, keepdims=True)
+        tips = np.where(norm > 0, R / np.where(norm > 0, norm, 1.0), 0.0)
+        tips = tips * (REACTION_SCALE_M_PER_PCT_BW * np.asarray(results.R_bw_pct))[:, None]
+        extent = [points.reshape(-1, 3), arm_extent_points(results.motion.q).reshape(-1, 3), tips]
+        frame_camera(self.vis, *framing(np.concatenate(extent)))
 
     def frame_points(self, results: Results, k: int) -> np.ndarray:
         """The polylines drawn for frame k, shape (n_muscles, N_ARC + 2, 3) [m], fixed frame."""
@@ -218,13 +247,17 @@ class ShoulderViewer:
         n = results.n_frames
         if not -n <= k < n:
             raise IndexError(f"frame {k}: the motion has {n} frames")
+        points = self._points(results)
+        status = status_text(results.status[k])
         self._draw(
             results.motion.q[k],
-            self._points(results)[k],
+            points[k],
             results.F_pct_max[k],
             results.R[k],
             float(results.R_bw_pct[k]),
+            infeasible=status != "solved",
         )
+        set_readout(self.root, frame_rows(results, np.array([k % n]), points))
 
     def _draw(
         self,
@@ -233,9 +266,10 @@ class ShoulderViewer:
         pct: np.ndarray,
         R: np.ndarray | None,
         R_bw_pct: float | None,
+        infeasible: bool = False,
     ) -> None:
         self._clear_animation()
-        set_moving_nodes(self.root, frame_transforms(self.params, q, R, R_bw_pct))
+        set_moving_nodes(self.root, frame_transforms(self.params, q, R, R_bw_pct, infeasible))
         draw_muscles(self.params.muscle_names, self.root["muscles"], points, pct)
 
     def play(self, results: Results, speed: float = 1.0, loop: bool = False) -> int:
@@ -292,7 +326,7 @@ class ShoulderViewer:
         Raises:
             OutputExistsError: ``path`` exists and ``force`` is False.
         """
-        text = self.vis.static_html()
+        text = with_overlay(self.vis.static_html(), self._muscle_key)
         if path is not None:
             atomic_write_text(path, text, force=force)
         return text
