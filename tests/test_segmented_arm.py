@@ -208,3 +208,24 @@ def test_rigid_only_methods_refuse_the_segmented_arm(segmented):
     arm = ArmModel(segmented)
     with pytest.raises(ModelFileError, match="dynamics"):
         arm.generalized_forces(np.zeros(3), np.zeros(3), np.zeros(3))
+
+
+def test_the_closed_form_twin_state_is_the_generic_one(segmented):
+    """ArmModel.dynamics (YXY closed forms) equals the generic twin route, in both models."""
+    import pinocchio as pin
+
+    arm = ArmModel(segmented.with_overrides({"load.mass_kg": 1.5}))
+    rng = np.random.default_rng(5)
+    q, qd, qdd = (rng.uniform(-1.5, 1.5, (5, 3)) for _ in range(3))
+    dq, dqd, dqdd = (rng.uniform(-1.0, 1.0, (5, 2)) for _ in range(3))
+    dyn = arm.dynamics(q, qd, qdd, (dq, dqd, dqdd), euler=True)
+    data = arm.spherical_model.createData()
+    for k in range(5):
+        qe, ve, ae = (np.concatenate([x[k], y[k]]) for x, y in ((q, dq), (qd, dqd), (qdd, dqdd)))
+        tau_twin = pin.rnea(arm.spherical_model, data, *arm.twin.twin_state(qe, ve, ae))
+        scale = max(1.0, float(np.abs(tau_twin).max()))
+        assert np.abs(tau_twin[:3] - dyn.M[k]).max() < 1e-9 * scale
+        assert np.abs(tau_twin[3:] - dyn.tau_distal[k]).max() < 1e-9 * scale
+        chain = pin.rnea(arm.euler_model, arm.euler_model.createData(), qe, ve, ae)
+        assert np.abs(arm.twin.chain_forces(qe, tau_twin) - chain).max() < 1e-9 * scale
+        assert np.abs(chain[:3] - dyn.Q[k]).max() < 1e-9 * scale

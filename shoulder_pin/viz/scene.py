@@ -232,13 +232,16 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
     root["scapula"]["triad"].set_object(mg.triad(0.03))
 
     geom = pin.buildGeomFromUrdfString(arm.euler_model, arm.urdf_xml, pin.GeometryType.VISUAL)
+    # A segmented arm's forearm and hand are drawn with the elbow straight (in the humerus node).
+    rest = arm.euler_model.createData()
+    pin.forwardKinematics(arm.euler_model, rest, pin.neutral(arm.euler_model))
     for k, obj in enumerate(geom.geometryObjects):
         shape, name = obj.geometry, f"part{k}"
         if obj.name.startswith("humerus_"):
             name = ("head", "shaft")[k] if k < 2 else name
         colour = colour_int(obj.meshColor[:3])
         material = mg.MeshLambertMaterial(color=colour)
-        M = obj.placement.homogeneous
+        M = (rest.oMi[obj.parentJoint] * obj.placement).homogeneous
         if hasattr(shape, "halfLength"):  # URDF cylinders are along z, meshcat's along y
             meshcat_shape: Any = mg.Cylinder(2 * shape.halfLength, shape.radius)
             M = M @ homogeneous(rot_x(math.pi / 2))
