@@ -197,3 +197,12 @@ def test_cli_elbow_flag_needs_the_segmented_arm(tmp_path, capsys):
 
     assert main(["simulate", "slow-abduction", "--elbow-deg", "90", "--out", str(tmp_path)]) == 2
     assert "segmented arm" in capsys.readouterr().err
+
+
+def test_cli_load_distance_on_the_segmented_arm_says_where_the_load_is(tmp_path, capsys):
+    """--load-distance with the segmented arm is one error naming the hand's centre of mass."""
+    from shoulder_pin.cli import main
+
+    args = ["simulate", "slow-abduction", "--params", str(SEGMENTED), "--load-distance", "0.5"]
+    assert main([*args, "--out", str(tmp_path)]) == 2
+    assert "hand's centre of mass" in capsys.readouterr().err

@@ -130,6 +130,11 @@ def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = N
 
 def with_load(params: ModelParameters, args: argparse.Namespace) -> ModelParameters:
     """The parameters with ``--load-kg`` and ``--load-distance`` applied (where given)."""
+    if params.segments is not None and getattr(args, "load_distance", None) is not None:
+        raise ParameterError(
+            "--load-distance: the segmented arm holds the load at the hand's centre of mass"
+            " (segments.hand.com_fraction moves it; --loads or --hand-force put a force anywhere)"
+        )
     for flag, attr, key in (
         ("--load-kg", "load_kg", "load.mass_kg"),
         ("--load-distance", "load_distance", "load.distance_m"),
