@@ -28,8 +28,8 @@ from shoulder_pin.io.csv_table import CsvTableStream
 from shoulder_pin.io.storage import StoTableStream
 from shoulder_pin.model.arm import ArmDynamics, ArmModel
 from shoulder_pin.model.external_loads import ExternalLoad, spatial_forces
-from shoulder_pin.model.glenoid import glenoid_measures
-from shoulder_pin.model.joint_reaction import joint_reaction, params_glenoid_frame
+from shoulder_pin.model.glenoid import cone_map, glenoid_measures, shear_map
+from shoulder_pin.model.joint_reaction import params_glenoid_frame
 from shoulder_pin.model.kinematics import (
     body_acceleration,
     body_velocity,
@@ -42,6 +42,9 @@ from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.wrapping import WrapState
 from shoulder_pin.results import TEXT_COLUMN_VALUES, Results, summarize
+from shoulder_pin.solve.cone import solve_in_cone
+from shoulder_pin.solve.penalty import solve_with_penalty
+from shoulder_pin.solve.problem import RecruitmentProblem
 from shoulder_pin.solve.recruitment import RecruitmentOptions, recruit
 
 logger = logging.getLogger(__name__)
@@ -138,19 +141,19 @@ def analyze(
         A = np.where(lock[:, None, None], arms.B, arms.W)
         b = np.where(lock[:, None], M, Q)
         form = np.where(lock, "body", "euler")
-    rec = recruit(A, b, params.cost_diagonal, params.f_min_vector_N, params.f_max_N, options)
-    clock.lap("recruitment")
     directions = paths.force_directions(params.force_side)
     if chain is None:
         acc = arm.com_acceleration_body(paths.R_humerus, w, dw)
-        clock.lap("dynamics")
-        R = joint_reaction(arm.mass_kg, acc, params.gravity_vector, rec.F, directions)
+        r0 = arm.mass_kg * (acc - params.gravity_vector)  # Eq. 18 with every muscle force zero
     else:
-        joint_force = chain.dynamics.joint_force_N
-        acc = (joint_force + chain.external_force_N) / arm.mass_kg + params.gravity_vector
-        clock.lap("dynamics")
-        R = joint_force - np.einsum("nm,nmi->ni", rec.F, directions)
-    glenoid = glenoid_measures(R, params_glenoid_frame(params, q), params.stability)
+        r0 = chain.dynamics.joint_force_N
+        acc = (r0 + chain.external_force_N) / arm.mass_kg + params.gravity_vector
+    clock.lap("dynamics")
+    frame = params_glenoid_frame(params, q)
+    rec, cone = _recruit(params, A, b, directions, frame, r0, options)
+    clock.lap("recruitment")
+    R = r0 - np.einsum("nm,nmi->ni", rec.F, directions)
+    glenoid = glenoid_measures(R, frame, params.stability)
     n_bad = int(np.sum(rec.status != "solved"))
     if n_bad:
         logger.info("%s: %d of %d frame(s) not solved", motion.name, n_bad, motion.n_frames)
@@ -168,6 +171,7 @@ def analyze(
         R=R,
         glenoid_angle_deg=np.degrees(glenoid.angle_rad),
         glenoid=glenoid,
+        cone=cone,
         com_acceleration=acc,
         constraint_form=form,
         wrap_end_state=paths.wrap.end_state() if continuous else None,
@@ -236,6 +240,29 @@ def arm_notes(
             notes.append(f"motion {motion.name!r} has no elbow angles: elbow straight, forearm 0")
     notes += [f"external load {load.name!r} on the {load.body}" for load in loads]
     return tuple(notes)
+
+
+def _recruit(params, A, b, directions, frame, r0, options):
+    """Recruitment with the stability of ``params.stability.mode``: off, constraint or penalty.
+
+    R = r0 - sum_i F_i d_i (Eq. 18; r0 = m (a - g), or the chain's joint force): the border is
+    a second-order cone and the shear an affine map of F
+    (:func:`shoulder_pin.model.glenoid.cone_map`, ``shear_map``).
+
+    Returns:
+        The recruitment, and the cutting planes' report in ``constraint`` mode (else None).
+    """
+    stability = params.stability
+    e, lo, hi = params.cost_diagonal, params.f_min_vector_N, params.f_max_N
+    if stability.mode == "off":
+        return recruit(A, b, e, lo, hi, options), None
+    problem = RecruitmentProblem.create(A, b, e, lo, hi)
+    if stability.mode == "constraint":
+        C, d = cone_map(frame, directions, r0, stability)
+        return solve_in_cone(problem, C, d, options)
+    S, s0 = shear_map(frame, directions, r0)
+    weight = stability.penalty_weight * float(np.mean(e))
+    return solve_with_penalty(problem, S, s0, weight, options), None
 
 
 def _check_finite(motion: Motion, moments: np.ndarray) -> None:

@@ -14,10 +14,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from shoulder_pin.errors import InfeasibleRecruitmentError
-from shoulder_pin.model.glenoid import GlenoidMeasures
+from shoulder_pin.model.glenoid import GlenoidMeasures, glenoid_measures
+from shoulder_pin.model.joint_reaction import params_glenoid_frame
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.model.stability_parameters import StabilityParameters
+from shoulder_pin.solve.cone import ConeReport
 from shoulder_pin.solve.recruitment import INFEASIBLE, METHODS, SOLVED, STATUSES, Recruitment
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -90,6 +93,8 @@ class Results:
             None for the rigid arm.
         arm_notes: how the arm's dynamics were computed (the elbow's source, external loads),
             for the metadata.
+        cone: in ``stability.mode = "constraint"``, how the border was met (cuts per frame,
+            frames infeasible only with the border); else None.
     """
 
     motion: Motion
@@ -110,6 +115,7 @@ class Results:
     wrap_end_state: Any = None
     tau_elbow: np.ndarray | None = None
     arm_notes: tuple[str, ...] = ()
+    cone: ConeReport | None = None
 
     @property
     def n_frames(self) -> int:
@@ -181,12 +187,24 @@ class Results:
 
         return pd.DataFrame(self.columns())
 
+    @property
+    def unstable(self) -> np.ndarray:
+        """Frames feasible without the glenoid border but not with it (best effort), shape (n,)."""
+        if self.cone is None:
+            return np.zeros(self.n_frames, dtype=bool)
+        return self.cone.cone_infeasible & (self.status == INFEASIBLE)
+
+    def glenoid_measures_for(self, stability: StabilityParameters) -> GlenoidMeasures:
+        """Where R points relative to another border (e.g. a free run's R against a cone)."""
+        frame = params_glenoid_frame(self.params, self.motion.q)
+        return glenoid_measures(self.R, frame, stability)
+
     def summary(self) -> dict[str, Any]:
         """Headline numbers: maximum reaction (all frames, and solved frames only) and counts.
 
         See :func:`summarize`.
         """
-        return summarize(
+        out = summarize(
             self.R_bw_pct,
             self.motion.elevation_deg(),
             self.motion.time_s,
@@ -194,6 +212,13 @@ class Results:
             self.recruitment.residual_norm_Nm,
             self.recruitment.n_qp,
         )
+        margin = np.degrees(self.glenoid.margin_rad)
+        out["stability_mode"] = self.params.stability.mode
+        out["n_unstable"] = int(self.unstable.sum())
+        out["n_outside_border"] = int(np.sum(~self.glenoid.inside))
+        out["n_towards_glenoid"] = int(np.sum(self.glenoid.angle_rad < np.pi / 2))
+        out["min_stability_margin_deg"] = float(margin.min())
+        return out
 
     def unsolved_error(self) -> InfeasibleRecruitmentError | None:
         """The error that strict callers raise when some frames are not solved, else None.
@@ -207,8 +232,10 @@ class Results:
         elev = self.motion.elevation_deg()
         res = self.recruitment.residual_norm_Nm
         parts = []
+        border = self.unstable
         for label, sel in (
-            ("infeasible", self.status == INFEASIBLE),
+            ("infeasible", (self.status == INFEASIBLE) & ~border),
+            ("infeasible only with the glenoid border", (self.status == INFEASIBLE) & border),
             ("failed (not verified)", (self.status != SOLVED) & (self.status != INFEASIBLE)),
         ):
             if sel.any():
@@ -221,8 +248,15 @@ class Results:
             f"motion {self.motion.name!r}: {bad.size} of {self.n_frames} frames not solved,"
             f" {' and '.join(parts)}: no muscle forces within [F_min, F_max] were found that"
             " produce the required moment"
-            f" (max residual {res[bad].max():.3g} N m); without strict the best-effort forces are"
-            " returned with their status",
+            + (" with the reaction inside the glenoid border" if border.any() else "")
+            + f" (max residual {res[bad].max():.3g} N m"
+            + (
+                f", worst margin to the border {np.degrees(self.glenoid.margin_rad[border]).min():.3g}"
+                " deg"
+                if border.any()
+                else ""
+            )
+            + "); without strict the best-effort forces are returned with their status",
             frames=[int(k) for k in bad],
             residual_Nm=[float(res[k]) for k in bad],
         )

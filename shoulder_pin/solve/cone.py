@@ -12,29 +12,29 @@ and solve again, until every frame's z is inside to ``tol`` (relative to |z|). A
 solve is inside gets no cut: with a cone wide enough the answer is exactly the unconstrained one.
 
 Why the answer is exact: the polyhedron contains the cone, so the optimum over it costs no more
-than the cone's optimum; the certified optimum of the cut problem (the engine's certifier: KKT) that
-also lies in the cone (to ``tol``) is therefore the cone's optimum. A frame whose cut problem is
-proven infeasible (Farkas) has no force in the cone either (the cone is inside the polyhedron).
+than the cone's optimum; the certified optimum of the cut problem (the engine's certifier: KKT)
+that also lies in the cone (to ``tol``) is therefore the cone's optimum. A frame whose cut problem
+is proven infeasible (Farkas) has no force in the cone either (the cone is inside the polyhedron).
 
-Those cone-infeasible frames get a best effort: the least-cost forces in the narrowest widened cone
-|z[1:]| <= kappa z[0] that admits a solution, kappa >= 1 found by bisection (``widen_rtol``), with
-kappa reported. Nothing here knows what the forces or the cone stand for.
+Those cone-infeasible frames keep the engine's ``infeasible`` status and get a best effort: a
+slack sigma >= 0 relaxes the cone to |z[1:]| <= z[0] + sigma, a cone in (F, sigma) that some
+sigma always meets, with sigma^2 weighted ``slack_weight`` times the largest cost weight: the
+forces of (nearly) least violation and, among those, least cost, solved by the same cutting
+planes. Nothing here knows what the forces or the cone stand for.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Callable
 
 import numpy as np
 
-logger = logging.getLogger(__name__)
+from shoulder_pin.solve.engine import solve
+from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
+from shoulder_pin.solve.result import Recruitment
 
-LinearSolve = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
-"""``solve(rows, G, h) -> (F, status)``: the recruitment of the frames ``rows`` (shape (k,)) with
-the extra rows G F <= h (shapes (k, p, m) and (k, p)); F shape (k, m), status (k,) of "solved",
-"infeasible" or "failed" (as set by the engine's certifier)."""
+logger = logging.getLogger(__name__)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,173 +44,174 @@ class ConeOptions:
     Attributes:
         tol: a frame is inside when (|z[1:]| - z[0]) <= tol * |z| [-].
         max_rounds: rounds of cuts before a frame still outside is ``failed``.
-        widen_rtol: relative precision of the best effort's widening factor kappa [-].
-        widen_max: the widest cone tried for the best effort (kappa) [-].
+        slack_weight: cost weight of the best effort's cone slack, relative to the largest cost
+            weight of the problem [-].
     """
 
     tol: float = 1e-9
     max_rounds: int = 60
-    widen_rtol: float = 1e-4
-    widen_max: float = 1e3
+    slack_weight: float = 1e6
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class ConeSolution:
-    """The forces of every frame with the cone, and how they were found.
+class ConeReport:
+    """How the cone was met, per frame.
 
     Attributes:
-        F: forces, shape (n, m).
-        status: per frame, "solved" (certified optimum, inside the cone), "infeasible" (no force
-            in the cone: best effort) or "failed"; shape (n,).
-        n_cuts: cuts added per frame, shape (n,).
-        violation: (|z[1:]| - z[0]) / |z| of F, shape (n,) [-] (<= tol where solved).
-        cone_infeasible: frames feasible without the cone but not with it, shape (n,).
-        widening: kappa of the best effort (1 where the cone is met), shape (n,) [-].
+        n_cuts: cuts added per frame, shape (n,) (0: the answer without the cone was inside).
+        violation: (|z[1:]| - z[0]) / |z| of the returned F, shape (n,) [-] (<= tol where solved).
+        cone_infeasible: frames feasible without the cone but proven infeasible with it (their F
+            is the best effort), shape (n,).
         rounds: rounds of cuts run.
     """
 
-    F: np.ndarray
-    status: np.ndarray
     n_cuts: np.ndarray
     violation: np.ndarray
     cone_infeasible: np.ndarray
-    widening: np.ndarray
     rounds: int
 
 
-def cone_violation(z: np.ndarray, kappa: np.ndarray | float = 1.0) -> np.ndarray:
-    """(|z[1:]| - kappa z[0]) / |z| per row of z (shape (n, 1 + q)); 0 where z = 0."""
+def cone_violation(z: np.ndarray) -> np.ndarray:
+    """(|z[1:]| - z[0]) / |z| per row of z (shape (n, 1 + q)); 0 where z = 0."""
     norm = np.linalg.norm(z, axis=1)
-    v = np.linalg.norm(z[:, 1:], axis=1) - kappa * z[:, 0]
+    v = np.linalg.norm(z[:, 1:], axis=1) - z[:, 0]
     return np.where(norm > 0, v / np.where(norm > 0, norm, 1.0), 0.0)
 
 
-def _cut(C: np.ndarray, d: np.ndarray, z: np.ndarray, kappa: np.ndarray):
-    """Supporting half-space of |z[1:]| <= kappa z[0] at z's azimuth: rows (k, m), rhs (k,)."""
+def _azimuth(z: np.ndarray) -> np.ndarray:
+    """w = z[1:] / |z[1:]| per row, shape (k, q) (any unit w where z[1:] = 0)."""
     zt = z[:, 1:]
     norm = np.linalg.norm(zt, axis=1, keepdims=True)
     w = np.where(norm > 0, zt / np.where(norm > 0, norm, 1.0), 0.0)
     w[norm[:, 0] == 0, 0] = 1.0  # z[1:] = 0 with z[0] < 0: any azimuth separates
-    row = np.einsum("nq,nqm->nm", w, C[:, 1:]) - kappa[:, None] * C[:, 0]
-    rhs = kappa * d[:, 0] - np.sum(w * d[:, 1:], axis=1)
-    return row, rhs
+    return w
 
 
-def _stack_cuts(cuts: list[list[tuple[np.ndarray, float]]], m: int):
-    """Pad each frame's cuts to one count with rows 0 F <= 1: G (k, p, m), h (k, p)."""
-    p = max((len(c) for c in cuts), default=0)
-    G = np.zeros((len(cuts), p, m))
-    h = np.ones((len(cuts), p))
-    for j, rows in enumerate(cuts):
-        for i, (g, r) in enumerate(rows):
-            G[j, i], h[j, i] = g, r
+def cut_rows(
+    C: np.ndarray, d: np.ndarray, azimuths: list[list[np.ndarray]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cuts w . z[1:] <= z[0] of each frame's azimuths, padded with rows 0 F <= 1.
+
+    Args:
+        C: shape (k, 1 + q, m); d: shape (k, 1 + q); azimuths: k lists of unit vectors (q,).
+
+    Returns:
+        G, shape (k, p, m), and h, shape (k, p), p the largest number of azimuths.
+    """
+    p = max((len(a) for a in azimuths), default=0)
+    G = np.zeros((len(azimuths), p, C.shape[2]))
+    h = np.ones((len(azimuths), p))
+    for j, az in enumerate(azimuths):
+        if az:
+            w = np.array(az)  # (r, q)
+            G[j, : len(az)] = w @ C[j, 1:] - C[j, 0]
+            h[j, : len(az)] = d[j, 0] - w @ d[j, 1:]
     return G, h
 
 
-def _cutting_planes(solve, C, d, rows, F, status, kappa, opt):
-    """Cut the frames ``rows`` until inside |z[1:]| <= kappa z[0] (in place on F, status).
-
-    ``F`` and ``status`` hold the frames' solves without cuts on entry. Returns the cuts per
-    frame and the rounds run.
-    """
-    m = C.shape[2]
-    cuts: list[list[tuple[np.ndarray, float]]] = [[] for _ in rows]
-    todo = np.arange(rows.size)
-    rounds = 0
-    while True:
-        z = np.einsum("nim,nm->ni", C[rows[todo]], F[todo]) + d[rows[todo]]
-        out = (status[todo] == "solved") & (cone_violation(z, kappa[todo]) > opt.tol)
-        todo = todo[out]
-        if todo.size == 0 or rounds == opt.max_rounds:
-            break
-        g, r = _cut(C[rows[todo]], d[rows[todo]], z[out], kappa[todo])
-        for j, k in enumerate(todo):
-            cuts[k].append((g[j], float(r[j])))
-        G, h = _stack_cuts([cuts[k] for k in todo], m)
-        F[todo], status[todo] = solve(rows[todo], G, h)
-        rounds += 1
-    if todo.size:
-        status[todo] = "failed"
-    return np.array([len(c) for c in cuts], dtype=int), rounds
-
-
-def solve_in_cone(
-    solve: LinearSolve,
-    C: np.ndarray,
-    d: np.ndarray,
-    F_free: np.ndarray,
-    status_free: np.ndarray,
-    options: ConeOptions | None = None,
-) -> ConeSolution:
-    """Recruitment with the cone |C F + d|_(1:) <= (C F + d)_0 on every frame, by cutting planes.
-
-    Args:
-        solve: the engine's solve of a sub-batch with extra rows (see :data:`LinearSolve`).
-        C: shape (n, 1 + q, m); d: shape (n, 1 + q).
-        F_free, status_free: the solve without the cone, shapes (n, m) and (n,) (reused: frames
-            already inside get no cut).
-        options: tolerances and limits.
-
-    Returns:
-        The forces and statuses (see :class:`ConeSolution`); frames not solved without the cone
-        keep their status and forces.
-    """
-    opt = options or ConeOptions()
-    n = C.shape[0]
-    F = np.array(F_free, dtype=float)
-    status = np.array(status_free, dtype=object)
-    rows = np.arange(n)
-    n_cuts, rounds = _cutting_planes(solve, C, d, rows, F, status, np.ones(n), opt)
-    cone_infeasible = (np.asarray(status_free) == "solved") & (status == "infeasible")
-    widening = np.ones(n)
-    bad = np.flatnonzero(cone_infeasible)
-    if bad.size:
-        logger.info("%d frame(s) infeasible with the cone: widening it for a best effort", bad.size)
-        F[bad], widening[bad] = _best_effort(solve, C, d, bad, F_free[bad], opt)
-    z = np.einsum("nim,nm->ni", C, F) + d
-    return ConeSolution(
-        F=F,
-        status=status.astype(str),
-        n_cuts=n_cuts,
-        violation=cone_violation(z),
-        cone_infeasible=cone_infeasible,
-        widening=widening,
-        rounds=rounds,
+def _with_rows(problem: RecruitmentProblem, G: np.ndarray, h: np.ndarray) -> RecruitmentProblem:
+    """The problems with extra rows G F <= h appended to their own."""
+    return RecruitmentProblem.create(
+        problem.A,
+        problem.b,
+        problem.E,
+        problem.lower,
+        problem.upper,
+        np.concatenate([problem.G, G], axis=1),
+        np.concatenate([problem.h, h], axis=1),
     )
 
 
-def _best_effort(solve, C, d, rows, F_free, opt):
-    """Least-cost forces in the narrowest widened cone that admits a solution (bisection).
+def solve_in_cone(
+    problem: RecruitmentProblem,
+    C: np.ndarray,
+    d: np.ndarray,
+    options: RecruitmentOptions | None = None,
+    cone_options: ConeOptions | None = None,
+    free: Recruitment | None = None,
+) -> tuple[Recruitment, ConeReport]:
+    """The recruitment with |z[1:]| <= z[0], z = C F + d, on every frame, by cutting planes.
 
-    Returns the forces, shape (k, m), and kappa per frame (inf where even ``widen_max`` admits
-    nothing: the forces are then those without the cone).
+    Args:
+        problem: the batch without the cone (its own rows G F <= h are kept).
+        C: shape (n, 1 + q, m); d: shape (n, 1 + q).
+        options: the engine's tolerances.
+        cone_options: the loop's tolerances and limits.
+        free: the engine's answer to ``problem`` if already computed (reused, not re-solved).
+
+    Returns:
+        The engine's answer to the problem with every frame's final cuts (its certifier sets the
+        statuses; a frame still outside the cone to ``tol`` is downgraded to ``failed``; a
+        cone-infeasible frame carries the best effort, with its residual), and the report.
+        Frames not solved without the cone keep that answer (no cut).
     """
-    z_free = np.einsum("nim,nm->ni", C[rows], F_free) + d[rows]
-    # The optimum without the cone is the optimum in every cone wide enough to hold it.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.linalg.norm(z_free[:, 1:], axis=1) / z_free[:, 0]
-    known = (z_free[:, 0] > 0) & np.isfinite(ratio)
-    hi = np.where(known, np.maximum(ratio, 1.0), opt.widen_max)
-    F_hi = np.array(F_free, dtype=float)
-
-    def attempt(idx, kappa):
-        F_t, st_t = np.array(F_free[idx]), np.full(idx.size, "solved", dtype=object)
-        _cutting_planes(solve, C, d, rows[idx], F_t, st_t, kappa, opt)
-        return F_t, st_t == "solved"
-
-    idx = np.flatnonzero(~known)
-    if idx.size:
-        F_t, good = attempt(idx, hi[idx])
-        F_hi[idx[good]] = F_t[good]
-        known[idx[good]] = True
-    lo = np.ones(rows.size)
+    opt = cone_options or ConeOptions()
+    n = problem.n
+    free = free if free is not None else solve(problem, options)
+    F = np.array(free.F, dtype=float)
+    status = free.status.astype(object)
+    azimuths: list[list[np.ndarray]] = [[] for _ in range(n)]
+    todo = np.arange(n)
+    rounds = 0
     while True:
-        idx = np.flatnonzero(known & (hi - lo > opt.widen_rtol * hi))
-        if idx.size == 0:
+        z = np.einsum("nim,nm->ni", C[todo], F[todo]) + d[todo]
+        out = (status[todo] == "solved") & (cone_violation(z) > opt.tol)
+        todo = todo[out]
+        if todo.size == 0 or rounds == opt.max_rounds:
             break
-        mid = 0.5 * (lo[idx] + hi[idx])
-        F_t, good = attempt(idx, mid)
-        hi[idx[good]] = mid[good]
-        F_hi[idx[good]] = F_t[good]
-        lo[idx[~good]] = mid[~good]
-    return F_hi, np.where(known, hi, np.inf)
+        for k, w in zip(todo, _azimuth(z[out]), strict=True):
+            azimuths[k].append(w)
+        G, h = cut_rows(C[todo], d[todo], [azimuths[k] for k in todo])
+        rec = solve(_with_rows(problem.take(todo), G, h), options)
+        F[todo], status[todo] = rec.F, rec.status
+        rounds += 1
+    cone_infeasible = (free.status == "solved") & (status == "infeasible")
+    G, h = cut_rows(C, d, azimuths)
+    final = solve(_with_rows(problem, G, h), options) if G.shape[1] else free
+    F_final = np.array(final.F, dtype=float)
+    bad = np.flatnonzero(cone_infeasible & (final.status == "infeasible"))
+    if bad.size:
+        logger.info("%d frame(s) infeasible with the cone: least violation", bad.size)
+        F_final[bad] = _best_effort(problem.take(bad), C[bad], d[bad], options, opt)
+    violation = cone_violation(np.einsum("nim,nm->ni", C, F_final) + d)
+    final_status = final.status.astype(object)
+    final_status[(final_status == "solved") & (violation > opt.tol)] = "failed"
+    rec = dataclasses.replace(
+        final,
+        F=F_final,
+        status=final_status.astype(final.status.dtype),
+        residual=np.einsum("nkm,nm->nk", problem.A, F_final) - problem.b,
+    )
+    report = ConeReport(
+        n_cuts=np.array([len(a) for a in azimuths], dtype=int),
+        violation=violation,
+        cone_infeasible=cone_infeasible,
+        rounds=rounds,
+    )
+    return rec, report
+
+
+def _best_effort(sub, C, d, options, opt):
+    """Forces of least cone violation, then least cost: a weighted slack on the cone.
+
+    Returns:
+        The forces, shape (k, m).
+    """
+    k, m = sub.n, sub.m
+    # sigma never needs more than the largest |z| a bounded F reaches.
+    reach = np.linalg.norm(d, axis=1) + np.einsum(
+        "nim,nm->n", np.abs(C), np.maximum(np.abs(sub.lower), np.abs(sub.upper))
+    )
+    aug = RecruitmentProblem.create(
+        np.concatenate([sub.A, np.zeros((k, sub.k, 1))], axis=2),
+        sub.b,
+        np.concatenate([sub.E, opt.slack_weight * sub.E.max(axis=1, keepdims=True)], axis=1),
+        np.concatenate([sub.lower, np.zeros((k, 1))], axis=1),
+        np.concatenate([sub.upper, 2.0 * reach[:, None] + 1.0], axis=1),
+        np.concatenate([sub.G, np.zeros((k, sub.p, 1))], axis=2),
+        sub.h,
+    )
+    slack = np.zeros((k, C.shape[1], 1))
+    slack[:, 0, 0] = 1.0  # z[0] + sigma
+    rec, _ = solve_in_cone(aug, np.concatenate([C, slack], axis=2), d, options, opt)
+    return rec.F[:, :m]
