@@ -244,18 +244,14 @@ class Results:
                     f"{int(sel.sum())} {label} ({where},"
                     f" elevation {elev[sel].min():.0f}-{elev[sel].max():.0f} deg)"
                 )
+        worst = float(np.degrees(self.glenoid.margin_rad[border].min())) if border.any() else 0.0
         return InfeasibleRecruitmentError(
             f"motion {self.motion.name!r}: {bad.size} of {self.n_frames} frames not solved,"
             f" {' and '.join(parts)}: no muscle forces within [F_min, F_max] were found that"
             " produce the required moment"
             + (" with the reaction inside the glenoid border" if border.any() else "")
             + f" (max residual {res[bad].max():.3g} N m"
-            + (
-                f", worst margin to the border {np.degrees(self.glenoid.margin_rad[border]).min():.3g}"
-                " deg"
-                if border.any()
-                else ""
-            )
+            + (f", worst margin to the border {worst:.3g} deg" if border.any() else "")
             + "); without strict the best-effort forces are returned with their status",
             frames=[int(k) for k in bad],
             residual_Nm=[float(res[k]) for k in bad],

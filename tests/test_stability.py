@@ -8,7 +8,9 @@ from soc_reference import soc_reference
 
 from shoulder_pin.model.glenoid import glenoid_components
 from shoulder_pin.model.joint_reaction import params_glenoid_frame
+from shoulder_pin.paper.cases import MOVEMENTS
 from shoulder_pin.paper.movements import builtin_motion
+from shoulder_pin.paper.stability import MODES, render_stability_section, stability_study
 from shoulder_pin.pipeline import analyze, motion_slice
 
 N_FRAMES = 60
@@ -133,3 +135,20 @@ def test_the_results_table_carries_the_stability_columns(free):
         np.tan(np.radians(cols["R_glenoid_si_deg"])), np.tan(np.radians(cols["R_glenoid_ap_deg"]))
     )
     assert np.allclose(cols["stability_ratio"][compress], ratio[compress], rtol=1e-9)
+
+
+def test_the_report_section_compares_the_modes_on_every_movement(params):
+    """The stability study runs each movement in each mode; constrained rows hold the border."""
+    study = stability_study(params, 30)
+    assert set(study["movements"]) == set(MOVEMENTS)
+    text = "\n".join(render_stability_section(study))
+    for name in MOVEMENTS:
+        rows = study["movements"][name]
+        assert set(rows) == set(MODES)
+        for mode in ("circle", "ellipse"):
+            r = rows[mode]
+            assert r["n_within_border"] >= r["n_solved"]
+            assert r["n_solved"] + r["n_infeasible"] <= r["n_frames"]
+            assert f"| {name} | {mode} |" in text
+        half = study["border"]["half_angle_deg"]
+        assert rows["circle"]["max_angle_solved_deg"] <= half + 1e-3

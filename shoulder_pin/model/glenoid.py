@@ -32,6 +32,10 @@ import numpy as np
 from shoulder_pin.model.kinematics import rot_x, rot_y
 from shoulder_pin.model.stability_parameters import StabilityParameters
 
+BORDER_TOL_RAD = float(np.radians(1e-3))
+"""A reaction within this of the border counts as inside (the constraint mode holds the border to
+1e-3 deg; its cutting planes stop far closer) [rad]."""
+
 
 def glenoid_frame(
     q: np.ndarray, scapular_ratio: float, inferior_tilt_rad: float, posterior_tilt_rad: float
@@ -75,8 +79,8 @@ class GlenoidMeasures:
 
     @property
     def inside(self) -> np.ndarray:
-        """Whether the reaction lies within the border (margin >= 0), shape (n,)."""
-        return self.margin_rad >= 0.0
+        """Whether the reaction lies within the border (margin >= -:data:`BORDER_TOL_RAD`), (n,)."""
+        return self.margin_rad >= -BORDER_TOL_RAD
 
 
 def glenoid_components(R: np.ndarray, G: np.ndarray) -> np.ndarray:

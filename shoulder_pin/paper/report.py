@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from shoulder_pin.paper.cases import MOVEMENTS
+from shoulder_pin.paper.stability import render_stability_section
 
 
 def _fmt(x: Any, nd: int = 1) -> str:
@@ -147,6 +148,8 @@ def render_report(summary: dict[str, Any]) -> str:
             f" | {_fmt(r['AD_elevating_from_deg'], 0)} / {_fmt(r['PD_elevating_from_deg'], 0)} |"
         )
     d95 = summary.get("load_distance_for_paper_2kg_m")
+    if "stability" in summary:
+        lines += ["", *render_stability_section(summary["stability"])]
     lines += [
         "",
         "## Notes",

@@ -37,6 +37,7 @@ from shoulder_pin.paper.checks import qualitative_checks
 from shoulder_pin.paper.literature import PAPER_RESULTS, moment_arm_bands
 from shoulder_pin.paper.report import reasons_for, render_report
 from shoulder_pin.paper.sensitivity import Progress, sensitivity
+from shoulder_pin.paper.stability import stability_study
 from shoulder_pin.results import Results
 
 logger = logging.getLogger(__name__)
@@ -70,7 +71,7 @@ def reproduce(
         out_dir: output directory (created).
         params: the model; None loads the defaults.
         n_frames: frames per movement.
-        sensitivity_frames: frames per movement in the sensitivity study.
+        sensitivity_frames: frames per movement in the sensitivity and stability studies.
         figures: draw the PNG figures (needs matplotlib, the ``plots`` extra).
         force: overwrite existing outputs.
         progress: called with a short message at each step (the CLI prints them).
@@ -142,6 +143,8 @@ def _compute(
     )
     summary["sensitivity_frames"] = sensitivity_frames
     summary["sensitivity"] = sensitivity(params, sensitivity_frames, say)
+    say("stability: off, circle, ellipse, penalty")
+    summary["stability"] = stability_study(params, sensitivity_frames)
     summary["reasons"] = reasons_for(summary)
     summary["figures"] = list(FIGURES) if figures else []
 

@@ -34,7 +34,7 @@ def penalized_problem(
     Returns:
         The batch with m + q variables and k + q equations.
     """
-    n, k, m = problem.A.shape
+    n, k, _ = problem.A.shape
     q = S.shape[1]
     w = np.full(n, float(weight))
     eye = np.broadcast_to(np.eye(q), (n, q, q))
