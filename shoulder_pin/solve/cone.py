@@ -79,7 +79,7 @@ def cone_violation(z: np.ndarray) -> np.ndarray:
 
 
 def _azimuth(z: np.ndarray) -> np.ndarray:
-    """w = z[1:] / |z[1:]| per row, shape (k, q) (any unit w where z[1:] = 0)."""
+    """W = z[1:] / |z[1:]| per row, shape (k, q) (any unit w where z[1:] = 0)."""
     zt = z[:, 1:]
     norm = np.linalg.norm(zt, axis=1, keepdims=True)
     w = np.where(norm > 0, zt / np.where(norm > 0, norm, 1.0), 0.0)
