@@ -106,6 +106,31 @@ def run_benchmark(
         f" max |dR| = {dR:.2e} N, status mismatches = {cmp['status_mismatches']}",
         f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
+        *stability_lines(motion, params, arm, options, fps_b),
         f"frames_per_s={fps_b:.0f} ratio={fps_b / fps_n:.1f}",
     ]
+    return lines
+
+
+def stability_lines(motion, params, arm, options, fps_free: float) -> list[str]:
+    """One run per stability mode (constraint: circle, ellipse; penalty) beside the free rate."""
+    lines = []
+    for label, over in (
+        ("constraint, circle", {"stability.mode": "constraint", "stability.shape": "circle"}),
+        ("constraint, ellipse", {"stability.mode": "constraint", "stability.shape": "ellipse"}),
+        ("penalty", {"stability.mode": "penalty"}),
+    ):
+        p = params.with_overrides(over)
+        t0 = time.perf_counter()
+        res = analyze(motion, p, arm=arm, options=options)
+        dt = time.perf_counter() - t0
+        cuts = (
+            f", cut frames {int(np.sum(res.cone.n_cuts > 0))}, rounds {res.cone.rounds}"
+            if res.cone is not None
+            else ""
+        )
+        lines.append(
+            f"stability {label}: {dt:.3f} s (one run) = {motion.n_frames / dt:,.0f} frames/s"
+            f" ({fps_free:,.0f} without); solved {int(np.sum(res.status == SOLVED))}{cuts}"
+        )
     return lines
