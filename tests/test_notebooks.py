@@ -44,6 +44,7 @@ def _kernel_env() -> dict[str, str]:
     paths = [str(PACKAGE_ROOT), *filter(None, env.get("PYTHONPATH", "").split(os.pathsep))]
     env["PYTHONPATH"] = os.pathsep.join(paths)
     env["PYDEVD_DISABLE_FILE_VALIDATION"] = "1"  # quiet the debugger's frozen-modules warning
+    env["SHOULDER_PIN_FAST"] = "1"  # long notebooks (the population study) run a smaller version
     return env
 
 

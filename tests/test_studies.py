@@ -210,7 +210,7 @@ def test_a_worker_builds_the_pinocchio_model_once_when_only_muscles_change():
 
 
 def test_sobol_indices_match_the_closed_form_of_body_weight(tmp_path):
-    """Y = 100 V(load) / BW: S1 and ST of BW as the product formula says; the tilt's are 0."""
+    """Y = 100 V(load) / BW: S1, ST of BW as the product formula says; tilt's and BW on N are 0."""
     a, b = 600.0, 900.0
     spec = {
         "study": {"samples": 64, "seed": 1, "design": "sobol", "chunk_size": 80},
@@ -225,6 +225,8 @@ def test_sobol_indices_match_the_closed_form_of_body_weight(tmp_path):
     ind = res.summary["sobol"]["slow-abduction/peak_R_bw_pct"]
     tilt = ind["reaction.glenoid_inferior_tilt_deg"]
     assert tilt["S1"] == 0.0 and tilt["ST"] == 0.0  # the reaction's size ignores the glenoid
+    newtons = res.summary["sobol"]["slow-abduction/peak_R_N"]["body.weight_N"]
+    assert newtons["S1"] == 0.0 and newtons["ST"] == 0.0  # in N, the body weight cannot matter
     # V(L) = peak reaction [N] at load L (independent of BW), by Gauss-Legendre quadrature.
     nodes, weights = np.polynomial.legendre.leggauss(12)
     params = spec_from_dict(spec).params

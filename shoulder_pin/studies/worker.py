@@ -107,7 +107,7 @@ def metric_names(plan: Plan) -> tuple[list[str], list[str]]:
     scalars, curves = [], []
     for mov in spec.movements:
         p = f"{mov.label}/"
-        scalars += [p + "peak_R_bw_pct", p + "peak_elevation_deg"]
+        scalars += [p + "peak_R_bw_pct", p + "peak_R_N", p + "peak_elevation_deg"]
         scalars += [p + f"R_bw_pct_at_{a:g}deg" for a in spec.angles_deg]
         scalars += [p + f"peak_F_{m}_N" for m in muscles]
         scalars += [p + "n_infeasible", p + "n_failed", p + "max_residual_Nm"]
@@ -193,6 +193,7 @@ def _metrics(res, label, angles, grid, i, columns, curves) -> None:
     elev = res.motion.elevation_deg()
     k = int(np.argmax(R))
     columns[p + "peak_R_bw_pct"][i] = R[k]
+    columns[p + "peak_R_N"][i] = np.linalg.norm(res.R[k])
     columns[p + "peak_elevation_deg"][i] = elev[k]
     e = rising_phase(elev)
     m = e.size
