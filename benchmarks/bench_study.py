@@ -5,6 +5,8 @@ factor, the rhythm and the supraspinatus origin drawn per sample) on a local clu
 process and then of two, each cluster started and warmed up before the clock starts. Prints the
 rate of each, the scaling efficiency rate(2) / (2 rate(1)) and the time 10 000 samples take at the
 two-worker rate; ``--full`` also runs the 10 000 samples on two workers and prints their time.
+On a shared machine the wall-clock rates depend on the other users' load (printed beside them);
+the workers' CPU time per sample does much less, and gives the rate two idle cores would reach.
 
     python benchmarks/bench_study.py [--samples 1000] [--frames 150] [--chunk-size 100] [--full]
 
@@ -52,8 +54,13 @@ def spec(samples: int, frames: int, chunk_size: int) -> dict:
     }
 
 
-def timed_run(workers: int, s: dict, tmp: Path) -> float:
-    """Seconds of one study on a started, warmed-up local cluster of ``workers`` processes."""
+def timed_run(workers: int, s: dict, tmp: Path) -> tuple[float, float, float]:
+    """One study on a started, warmed-up local cluster of ``workers`` processes.
+
+    Returns:
+        The wall-clock seconds, the CPU seconds its workers spent (summed), and the machine's
+        1-minute load average at the end (other users' processes included).
+    """
     with (
         LocalCluster(
             n_workers=workers, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
@@ -62,9 +69,13 @@ def timed_run(workers: int, s: dict, tmp: Path) -> float:
     ):
         warm = {**s, "study": {**s["study"], "samples": 2 * workers, "chunk_size": 1}}
         study(warm, client, out=tmp / f"warm{workers}", figures=False)
+        cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
         study(s, client, out=tmp / f"run{workers}", figures=False)
-        return time.perf_counter() - t0
+        wall = time.perf_counter() - t0
+        cpu1 = client.run(time.process_time)
+        cpu = sum(cpu1[w] - cpu0[w] for w in cpu0)
+        return wall, cpu, os.getloadavg()[0]
 
 
 def main() -> None:
@@ -82,12 +93,14 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        t1 = timed_run(1, s, tmp)
-        t2 = timed_run(2, s, tmp)
+        (t1, c1, l1), (t2, c2, l2) = timed_run(1, s, tmp), timed_run(2, s, tmp)
         r1, r2 = args.samples / t1, args.samples / t2
         eff = r2 / (2 * r1)
-        print(f"1 worker : {t1:.1f} s = {r1:.1f} samples/s")
-        print(f"2 workers: {t2:.1f} s = {r2:.1f} samples/s")
+        for n, t, c, load in ((1, t1, c1, l1), (2, t2, c2, l2)):
+            print(
+                f"{n} worker{'s' if n > 1 else ' '}: {t:.1f} s = {args.samples / t:.1f} samples/s"
+                f" (workers' CPU {1e3 * c / args.samples:.1f} ms/sample; load average {load:.1f})"
+            )
         print(f"scaling efficiency 1 -> 2 workers: {100 * eff:.0f} % (target > 80 %)")
         print(
             f"10 000 samples at the 2-worker rate: {TARGET_SAMPLES / r2:.0f} s"
@@ -100,6 +113,11 @@ def main() -> None:
                 f"10 000 samples on 2 workers, measured: {tf:.0f} s"
                 f" = {TARGET_SAMPLES / tf:.1f} samples/s"
             )
+        idle = 2 * args.samples / c2
+        print(
+            f"on 2 idle cores (from the workers' CPU time): {idle:.1f} samples/s,"
+            f" 10 000 samples in {TARGET_SAMPLES / idle:.0f} s"
+        )
         print(f"samples_per_s_1={r1:.2f} samples_per_s_2={r2:.2f} efficiency={eff:.3f}")
 
 
