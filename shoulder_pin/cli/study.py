@@ -64,6 +64,10 @@ def run(args: argparse.Namespace) -> int:
             progress=bar,
             figures=figures,
         )
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"interrupted: the finished chunks are in {args.out}; the same command resumes")
+        raise
     finally:
         bar.close()
     _print_summary(res)
