@@ -27,6 +27,7 @@ EXPECTED = (
     "02_wrapping_and_moment_arms.ipynb",
     "03_recruitment_and_joint_reaction.ipynb",
     "04_interactive_viewer.ipynb",
+    "06_glenohumeral_stability.ipynb",
 )
 CELL_TIMEOUT_S = 300
 """Per-cell timeout [s]; each notebook takes a few seconds here."""
@@ -115,7 +116,7 @@ def _kernel_manager(ksm):
 
 
 def test_the_tutorial_notebooks_are_there():
-    """notebooks/ holds the four tutorials (and possibly more)."""
+    """notebooks/ holds the tutorials (and possibly more)."""
     names = {p.name for p in NOTEBOOKS}
     assert set(EXPECTED) <= names, f"missing: {sorted(set(EXPECTED) - names)}"
 

@@ -450,3 +450,30 @@ def test_browser_renders_the_live_page(chromium: str, params, tmp_path: Path) ->
         _show_colour_pose(viewer, params)
         image = _screenshot(chromium, viewer.url, tmp_path, "live")
     _check_pixels(image)
+
+
+def test_the_glenoid_point_is_green_inside_the_border_and_red_outside(params):
+    """The reaction's point lies in the glenoid plane; exactly one marker shows, by the margin."""
+    from shoulder_pin.model.joint_reaction import params_glenoid_frame
+    from shoulder_pin.viz.glenoid_rim import (
+        POINT_NODES,
+        glenoid_point_transforms,
+        rim_points_at_rest,
+    )
+
+    q = np.radians([0.0, -60.0, 0.0])
+    G = params_glenoid_frame(params, q[None])[0]
+    d = params.stability.glenoid_distance_m
+    for tilt_deg, inside in ((5.0, True), (60.0, False)):
+        t = np.radians(tilt_deg)  # R tilted from the normal towards e_si
+        R = 300.0 * (np.cos(t) * G[:, 2] + np.sin(t) * G[:, 1])
+        shown = {path: (T, vis) for path, T, _, vis in glenoid_point_transforms(params, q, R)}
+        assert shown[POINT_NODES[0]][1] == inside and shown[POINT_NODES[1]][1] == (not inside)
+        p = shown[POINT_NODES[0]][0][:3, 3]
+        assert np.dot(p, G[:, 2]) == pytest.approx(-d, abs=1e-12)  # in the glenoid plane
+        assert np.cross(p, R) == pytest.approx(np.zeros(3), abs=1e-9)  # on R's line
+    hidden = [vis for _, _, _, vis in glenoid_point_transforms(params, q, -G[:, 2])]
+    assert hidden == [False, False]  # R pulls away from the glenoid: its line misses it
+    rim = rim_points_at_rest(params)
+    G0 = params_glenoid_frame(params, np.zeros((1, 3)))[0]
+    assert np.allclose(rim @ G0[:, 2], -d)

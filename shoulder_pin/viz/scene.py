@@ -12,6 +12,9 @@ Scene (a path tree under the meshcat root ``/meshcat``)::
       muscles/<name>/path           the polyline of :meth:`MusclePaths.points` (a meshcat Line)
       muscles/<name>/tube           a 3 mm tube along the same polyline (a Line is 1 px wide)
       reaction/shaft, reaction/head the joint reaction R as an arrow from the joint centre
+      scapula/glenoid_rim           the glenoid's stability border ([stability] of the parameters)
+      glenoid_point/inside|outside  where R's line meets the glenoid plane, green inside the
+                                    border, red outside (see :mod:`shoulder_pin.viz.glenoid_rim`)
 
 Frames: every object below ``shoulder`` is given in the model's fixed frame (x anterior,
 y superior, z lateral, metres, origin at the joint centre). The root ``shoulder`` carries the one
@@ -43,6 +46,7 @@ import pinocchio as pin
 from shoulder_pin.model.arm import HUMERUS_LENGTH_M, ArmModel
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
+from shoulder_pin.viz.glenoid_rim import POINT_NODES, draw_glenoid, glenoid_point_transforms
 
 logger = logging.getLogger(__name__)
 
@@ -88,7 +92,7 @@ INFEASIBLE_RGB = 0xD00000
 INFEASIBLE_HALO_RADIUS_M = 0.045
 """The red halo around the joint shown on infeasible frames [m]."""
 
-TOGGLED = ("reaction", "infeasible")
+TOGGLED = ("reaction", "infeasible", *POINT_NODES)
 """Moving nodes whose visibility changes from frame to frame."""
 
 
@@ -230,6 +234,7 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
     )
     root["scapula"]["plate"].set_transform(homogeneous(translation=[-0.006, -0.01, -0.06]))
     root["scapula"]["triad"].set_object(mg.triad(0.03))
+    draw_glenoid(root, params)
 
     geom = pin.buildGeomFromUrdfString(arm.euler_model, arm.urdf_xml, pin.GeometryType.VISUAL)
     # A segmented arm's forearm and hand are drawn with the elbow straight (in the humerus node).
@@ -330,6 +335,7 @@ def frame_transforms(
     yield "reaction/shaft", homogeneous(translation=[0, shaft / 2, 0]), [1.0, shaft, 1.0], True
     yield "reaction/head", homogeneous(translation=[0, shaft + head / 2, 0]), None, True
     yield "infeasible", np.eye(4), None, infeasible
+    yield from glenoid_point_transforms(params, q, R)
 
 
 def set_moving_nodes(
