@@ -167,7 +167,11 @@ def solve_in_cone(
         rounds += 1
     cone_infeasible = (free.status == "solved") & (status == "infeasible")
     G, h = cut_rows(C, d, azimuths)
-    final = solve(_with_rows(problem, G, h), options) if G.shape[1] else free
+    final = free
+    if G.shape[1]:
+        cut = np.flatnonzero([len(a) > 0 for a in azimuths])
+        full = _with_rows(problem, G, h)
+        final = _merge(free, solve(full.take(cut), options), cut, full)
     F_final = np.array(final.F, dtype=float)
     bad = np.flatnonzero(cone_infeasible & (final.status == "infeasible"))
     if bad.size:
@@ -189,6 +193,31 @@ def solve_in_cone(
         rounds=rounds,
     )
     return rec, report
+
+
+def _merge(free: Recruitment, sub: Recruitment, rows: np.ndarray, full) -> Recruitment:
+    """The free answer with the frames ``rows`` replaced by ``sub`` (their solve with cuts).
+
+    The frames without cuts are the free problem's answers to the problem with cuts too: their
+    padded rows 0 F <= 1 are inactive (multiplier 0), so their certificates still hold.
+    """
+    p = full.p
+    fields = {}
+    for f in dataclasses.fields(Recruitment):
+        if f.name == "problem":
+            continue
+        a, b = getattr(free, f.name), getattr(sub, f.name)
+        if f.name in ("inequality_multipliers", "farkas_z"):
+            # pad the free frames' columns for the cut rows: 0 where the certificate exists
+            ok = free.status == "solved" if f.name == "inequality_multipliers" else None
+            if ok is None:
+                ok = np.all(np.isfinite(free.farkas_y), axis=1)
+            pad = np.where(ok[:, None], 0.0, np.nan)
+            a = np.concatenate([a, np.repeat(pad, p - a.shape[1], axis=1)], axis=1)
+        out = np.array(a, dtype=object if a.dtype.kind in "US" else a.dtype)
+        out[rows] = b
+        fields[f.name] = out.astype(str) if a.dtype.kind in "US" else out
+    return Recruitment(**fields, problem=full)
 
 
 def _best_effort(sub, C, d, options, opt):

@@ -77,21 +77,34 @@ def solve_with_penalty(
     Returns:
         The engine's answer on the augmented problem, restricted to the forces and the
         problem's own equations (``problem`` is the one given; the statuses are the
-        certifier's on the augmented problem, which is feasible exactly when ``problem`` is).
+        certifier's). The augmented problem is feasible exactly when ``problem`` is, so frames
+        proven infeasible without the penalty keep that answer (least moment violation) and
+        only the others are solved with it.
     """
     if not weight >= 0.0:
         raise ValueError(f"penalty weight {weight!r}: must be >= 0")
     if weight == 0.0:
         return solve(problem, options)
-    rec = solve(penalized_problem(problem, S, s0, weight), options)
+    # The augmented problem is feasible exactly when the problem is: frames proven infeasible
+    # without the penalty keep that answer (least moment violation), the others are re-solved.
+    free = solve(problem, options)
+    rows = np.flatnonzero(free.status != "infeasible")
+    if rows.size == 0:
+        return free
+    rec = solve(penalized_problem(problem.take(rows), S[rows], s0[rows], weight), options)
     m, k = problem.m, problem.k
-    return dataclasses.replace(
-        rec,
-        F=rec.F[:, :m],
-        residual=rec.residual[:, :k],
-        multipliers=rec.multipliers[:, :k],
-        farkas_y=rec.farkas_y[:, :k],
-        F0=rec.F0[:, :m],
-        rank=rec.rank - S.shape[1],  # [A 0; S -I] has rank rank(A) + q
-        problem=problem,
-    )
+    out = {}
+    for f in dataclasses.fields(Recruitment):
+        if f.name == "problem":
+            continue
+        a, b = getattr(free, f.name), getattr(rec, f.name)
+        if f.name in ("F", "F0"):
+            b = b[:, :m]
+        elif f.name in ("residual", "multipliers", "farkas_y"):
+            b = b[:, :k]
+        elif f.name == "rank":
+            b = b - S.shape[1]  # [A 0; S -I] has rank rank(A) + q
+        merged = np.array(a, dtype=object if a.dtype.kind in "US" else a.dtype)
+        merged[rows] = b
+        out[f.name] = merged.astype(str) if a.dtype.kind in "US" else merged
+    return Recruitment(**out, problem=problem)
