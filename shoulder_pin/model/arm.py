@@ -259,11 +259,14 @@ class ArmModel:
         q, qd, qdd = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
         single = q.ndim == 1
         q2, qd2, qdd2 = (np.atleast_2d(a) for a in (q, qd, qdd))
-        out = np.empty_like(q2)
-        model, data = self.euler_model, self.euler_data
-        for k in range(q2.shape[0]):
-            out[k] = pin.rnea(model, data, q2[k], qd2[k], qdd2[k])
+        out = _rnea_batch(self, self.euler_model, q2, qd2, qdd2)
         return out[0] if single else out
+
+    def __getstate__(self) -> dict:
+        """Pickle without the RNEA model pools (rebuilt on first use)."""
+        state = self.__dict__.copy()
+        state.pop("_rnea_pools", None)
+        return state
 
     def body_moments(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Muscle moment M about the joint centre, humerus frame, by RNEA on the spherical joint.
@@ -290,12 +293,13 @@ class ArmModel:
     def spherical_moments(
         self, quat_xyzw: np.ndarray, w_body: np.ndarray, dw_body: np.ndarray, single: bool = False
     ) -> np.ndarray:
-        """RNEA of the spherical model: quaternions (n, 4), body velocity, acceleration (n, 3)."""
+        """RNEA of the spherical model: quaternions (n, 4), body velocity, acceleration (n, 3).
+
+        One batched call (``pin.rneaInParallel`` on one thread: the same numbers as a loop of
+        ``pin.rnea``, without the per-frame Python call).
+        """
         self._require_rigid("spherical_moments")
-        model, data, rnea = self.spherical_model, self.spherical_data, pin.rnea
-        out = np.empty_like(w_body)
-        for k in range(w_body.shape[0]):
-            out[k] = rnea(model, data, quat_xyzw[k], w_body[k], dw_body[k])
+        out = _rnea_batch(self, self.spherical_model, quat_xyzw, w_body, dw_body)
         return out[0] if single else out
 
     def com_acceleration(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -396,3 +400,28 @@ class ArmModel:
                         forces[to_chain[j]] = pin.Force(f)
                 Q[i] = pin.rnea(chain, cdata, qe[i], ve[i], ae[i], forces)[:3]
         return ArmDynamics(M=tau[:, :3], Q=Q, tau_distal=tau[:, 3:], joint_force_N=joint_force)
+
+
+def _rnea_batch(
+    owner: object, model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray
+) -> np.ndarray:
+    """RNEA of frames (n, nq), (n, nv), (n, nv) in one ``pin.rneaInParallel`` call: (n, nv).
+
+    The model pool is built once per model and kept on ``owner`` (its ArmModel).
+    """
+    pools = owner.__dict__.setdefault("_rnea_pools", {})
+    pool = pools.get(id(model))
+    if pool is None:
+        pool = pools[id(model)] = pin.ModelPool(model, 1)
+    n = q.shape[0]
+    tau = np.empty((model.nv, n), order="F")
+    if n:
+        pin.rneaInParallel(
+            1,
+            pool,
+            np.asfortranarray(q.T, dtype=float),
+            np.asfortranarray(v.T, dtype=float),
+            np.asfortranarray(a.T, dtype=float),
+            tau,
+        )
+    return tau.T
