@@ -68,3 +68,17 @@ def test_wrap_state_carries_the_side_through_a_collinear_pose(params):
         state = p.wrap.end_state()
         lengths.append(p.lengths_m[0])
     assert np.max(np.abs(np.array(lengths) - whole.lengths_m)) < 1e-15
+
+
+def test_parallel_chunks_equal_one_call(params):
+    """analyze_parallel on two processes gives the forces, statuses and paths of one call."""
+    from shoulder_pin.pipeline import analyze_parallel
+
+    motion = motion_slice(_motion(), 1200, 2800)  # through QP and infeasible frames
+    whole = analyze(motion, params)
+    parts = list(analyze_parallel(motion, params, workers=2, chunk_frames=400))
+    assert len(parts) == 4
+    assert np.array_equal(np.concatenate([p.status for p in parts]), whole.status)
+    assert np.max(np.abs(np.concatenate([p.F for p in parts]) - whole.F)) < 1e-9
+    lengths = np.concatenate([p.lengths_m for p in parts])
+    assert np.max(np.abs(lengths - whole.lengths_m)) < 1e-15

@@ -1,4 +1,4 @@
-"""Benchmark: the batched pipeline against the per-frame reference, in one process and one run.
+"""Benchmark: the batched pipeline, PIQP on every frame and the per-frame loop, in one run.
 
 :func:`run_benchmark` returns the report as lines of text (the CLI and
 ``benchmarks/bench_pipeline.py`` print them); its last line is
@@ -20,7 +20,7 @@ from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.parameters import load_parameters
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import STAGES, analyze, motion_slice
-from shoulder_pin.solve.recruitment import SOLVED, RecruitmentOptions
+from shoulder_pin.solve.recruitment import METHODS, SOLVED, RecruitmentOptions
 
 MOTION = "slow-abduction-rotation"
 
@@ -36,6 +36,27 @@ def compare(batched_F, batched_status, naive_F, naive_status) -> dict[str, float
     }
 
 
+def _best_run(motion, params, arm, options, repeats):
+    """The fastest of ``repeats`` runs: (seconds, timings, results)."""
+    best, best_t, res = np.inf, {}, None
+    for _ in range(max(repeats, 1)):
+        timings: dict[str, float] = {}
+        t0 = time.perf_counter()
+        out = analyze(motion, params, arm=arm, options=options, timings=timings)
+        dt = time.perf_counter() - t0
+        if dt < best:
+            best, best_t, res = dt, timings, out
+    return best, best_t, res
+
+
+def proposer_shares(method: np.ndarray) -> str:
+    """Share of frames per proposer, e.g. ``pseudo-inverse 25.0%, neighbour 60.0%, ...``."""
+    n = max(len(method), 1)
+    return ", ".join(
+        f"{m} {100 * np.sum(method == m) / n:.1f}%" for m in METHODS if np.any(method == m)
+    )
+
+
 def run_benchmark(
     n_frames: int = 20_000,
     *,
@@ -43,7 +64,11 @@ def run_benchmark(
     repeats: int = 3,
     solver: str = "auto",
 ) -> list[str]:
-    """Time both pipelines on the slow abduction with conjunct rotation; return the report.
+    """Time the pipelines on the slow abduction with conjunct rotation; return the report.
+
+    In one run: the batched pipeline (``solver``), the same pipeline with PIQP on every QP frame
+    (``solver="piqp"``, the paper's method), the naive per-frame loop, the share of frames per
+    proposer, agreement (forces and statuses), the time split and the peak memory.
 
     Args:
         n_frames: frames of the motion.
@@ -60,19 +85,16 @@ def run_benchmark(
     lines = [
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpu(s),"
         f" python {platform.python_version()}, numpy {np.__version__},"
-        f" OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')}",
-        f"motion: {MOTION}, {n_frames} frames; batched solver: {solver}",
+        f" OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')},"
+        f" load average {os.getloadavg()[0]:.1f}",
+        f"motion: {MOTION}, {n_frames} frames, {len(params.muscle_names)} muscles;"
+        f" batched solver: {solver}",
     ]
     analyze(motion_slice(motion, 0, min(200, n_frames)), params, arm=arm, options=options)
-    best, best_t, res = np.inf, {}, None
-    for _ in range(repeats):
-        timings: dict[str, float] = {}
-        t0 = time.perf_counter()
-        res = analyze(motion, params, arm=arm, options=options, timings=timings)
-        dt = time.perf_counter() - t0
-        if dt < best:
-            best, best_t = dt, timings
+    best, best_t, res = _best_run(motion, params, arm, options, repeats)
     rec = res.recruitment
+    piqp_options = RecruitmentOptions(solver="piqp")
+    t_piqp, _, res_piqp = _best_run(motion, params, arm, piqp_options, 1)
     n_ref = n_frames if naive_frames is None else min(naive_frames, n_frames)
     part = motion if n_ref == n_frames else motion_slice(motion, 0, n_ref)
     t0 = time.perf_counter()
@@ -81,6 +103,7 @@ def run_benchmark(
     fps_b = n_frames / best
     fps_n = n_ref / t_naive
     cmp = compare(res.F[:n_ref], res.status[:n_ref], naive.F, naive.status)
+    cmp_piqp = compare(res.F, res.status, res_piqp.F, res_piqp.status)
     dR = float(np.max(np.abs(res.R[:n_ref] - naive.R)))
     tracemalloc.start()
     analyze(motion, params, arm=arm, options=options)
@@ -88,16 +111,19 @@ def run_benchmark(
     tracemalloc.stop()
     maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     counts = {str(s): int(np.sum(res.status == s)) for s in np.unique(res.status)}
+    piqp_calls = res_piqp.recruitment.n_qp
     lines += [
-        f"frames: {counts}; pseudo-inverse only: {int(np.sum(rec.method == 'pseudo-inverse'))},"
-        f" PIQP calls: {rec.n_qp}, PIQP status: "
-        + str({str(s): int(np.sum(rec.piqp_status == s)) for s in np.unique(rec.piqp_status) if s}),
+        f"frames: {counts}; proposers: {proposer_shares(rec.method)}; PIQP calls: {rec.n_qp}",
         f"batched: {best:.3f} s (best of {repeats}) = {fps_b:,.0f} frames/s",
         "  split: "
         + ", ".join(
             f"{k} {best_t.get(k, 0.0):.3f} s ({100 * best_t.get(k, 0.0) / best:.0f}%)"
             for k in STAGES
         ),
+        f"PIQP on every QP frame (solver=piqp, the paper's method): {t_piqp:.3f} s"
+        f" = {n_frames / t_piqp:,.0f} frames/s, {piqp_calls} PIQP calls;"
+        f" against the batched: max |dF| = {cmp_piqp['max_dF_N']:.2e} N,"
+        f" status mismatches = {cmp_piqp['status_mismatches']}",
         f"naive (per frame, PIQP on every frame): {t_naive:.3f} s for {n_ref} frames"
         f" = {fps_n:,.0f} frames/s"
         + ("" if n_ref == n_frames else f" (EXTRAPOLATED from {n_ref} of {n_frames} frames)"),

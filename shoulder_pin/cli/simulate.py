@@ -46,6 +46,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="body",
         help="constraint solved: body-frame B F = M (default) or the paper's W F = Q",
     )
+    p.add_argument(
+        "--solver",
+        choices=("auto", "piqp"),
+        default="auto",
+        help="recruitment: batched active-set predictions first (auto, default), or PIQP on every"
+        " QP frame (piqp, the paper's method); same forces and statuses",
+    )
     p.add_argument("--sto", action="store_true", help="also write an OpenSim .sto of the results")
     p.add_argument(
         "--chunk-frames",
@@ -105,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
     from shoulder_pin.io.output_set import OutputSet
     from shoulder_pin.pipeline import analyze_to_files, arm_notes
     from shoulder_pin.results import run_metadata
+    from shoulder_pin.solve.recruitment import RecruitmentOptions
 
     params = with_load(parameters(args), args)
     motion, loads = arm_inputs(resolve_motion(args.motion, args.frames, args), params, args)
@@ -125,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
                 progress=progress,
                 formulation=args.formulation,
                 loads=loads,
+                options=RecruitmentOptions(solver=args.solver),
             )
     for path in outputs.written:
         print(f"wrote {path}")

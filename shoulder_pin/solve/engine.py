@@ -101,12 +101,35 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
     todo = np.flatnonzero(~cand.solved)
     if opt.solver == "piqp":
         run_piqp(todo)
+        screen(np.flatnonzero(~cand.solved))
     else:
-        predict(problem, sc, todo, state0[todo], rows0[todo], cand, opt, first="predicted")
-    screen(np.flatnonzero(~cand.solved))
-    rest = np.flatnonzero(~cand.solved & ~proven)
-    if opt.solver != "piqp" and rest.size:
-        run_piqp(rest)
+        # Two rounds, then the infeasible frames are set aside (they would fail every guess),
+        # then the remaining rounds from the pseudo-inverse's guess or the neighbours' faces.
+        predict(
+            problem,
+            sc,
+            todo,
+            state0[todo],
+            rows0[todo],
+            cand,
+            opt,
+            first="predicted",
+            rounds=min(2, opt.predict_rounds),
+        )
+        screen(np.flatnonzero(~cand.solved))
+        todo = np.flatnonzero(~cand.solved & ~proven)
+        predict(
+            problem,
+            sc,
+            todo,
+            state0[todo],
+            rows0[todo],
+            cand,
+            opt,
+            first="predicted",
+            rounds=max(opt.predict_rounds - 2, 0),
+        )
+        run_piqp(np.flatnonzero(~cand.solved & ~proven))
     _exact(problem, sc, np.flatnonzero(~cand.solved & ~proven), F_ls, proven, cand, opt)
     _best_effort(problem, sc, np.flatnonzero(proven), F_ls, unique, cand, opt)
     cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)

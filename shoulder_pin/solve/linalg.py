@@ -17,6 +17,23 @@ FREE, LOWER, UPPER = 0, 1, 2
 """Active-set codes of a force: free, at its lower bound, at its upper bound."""
 
 
+def gram(C: np.ndarray) -> np.ndarray:
+    """Gram matrices C C^T of a batch C (n, c, m), shape (n, c, c).
+
+    Computed entry by entry on frame-contiguous vectors (about ten times faster than a batched
+    ``einsum`` or ``matmul`` for these small sizes).
+    """
+    n, c, _ = C.shape
+    Ct = np.ascontiguousarray(np.moveaxis(C, 0, -1))  # (c, m, n)
+    K = np.empty((c, c, n))
+    for i in range(c):
+        for j in range(i, c):
+            K[i, j] = np.einsum("mn,mn->n", Ct[i], Ct[j])
+            if j != i:
+                K[j, i] = K[i, j]
+    return np.moveaxis(K, -1, 0)
+
+
 def _inv3_sym(K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse of symmetric 3 x 3 matrices by the adjugate, and their Hadamard ratio.
 
@@ -117,8 +134,7 @@ def pseudo_inverse_solution(
     Returns:
         F0 (n, m) [N], lambda (n, k) with 2 E F0 = A^T lambda, and the rank of A (n,).
     """
-    K = np.einsum("nim,njm->nij", sc.A, sc.A)
-    w, rank, _ = solve_gram(K, sc.b, rtol)
+    w, rank, _ = solve_gram(gram(sc.A), sc.b, rtol)
     x = np.einsum("nkm,nk->nm", sc.A, w)
     return x * sc.s, 2.0 * w, rank
 
@@ -141,7 +157,7 @@ def weighted_pseudo_inverse(
     n, k, m = A.shape
     s = np.broadcast_to(1.0 / np.sqrt(np.asarray(e, dtype=float)), (n, m))
     As = A * s[:, None, :]
-    K = np.einsum("nim,njm->nij", As, As)
+    K = gram(As)
     eye = np.broadcast_to(np.eye(k), (n, k, k))
     Kinv = np.stack([solve_gram(K, eye[:, :, j], rank_rtol)[0] for j in range(k)], axis=2)
     A_plus = s[:, :, None] * np.einsum("nkm,nkj->nmj", As, Kinv)
@@ -160,7 +176,7 @@ def null_space_basis(As: np.ndarray, rtol: float = 1e-10) -> tuple[np.ndarray, n
         columns zero; and the rank r (n,).
     """
     n, k, m = As.shape
-    K = np.einsum("nim,njm->nij", As, As)
+    K = gram(As)
     _, rank, closed = solve_gram(K, np.zeros((n, k)), rtol)
     full = closed if k == 3 else rank == k
     Q = np.zeros((n, m, m))
@@ -218,10 +234,10 @@ def face_solution(
         C, d = sc.A, sc.b
     Cf = C * free[:, None, :]
     rhs = d - np.einsum("ncm,nm->nc", C, x_fix)
-    K = np.einsum("nim,njm->nij", Cf, Cf)
+    K = gram(Cf)
     if C.shape[1] > k:  # inactive rows: identity rows, zero right-hand side (w = 0 there)
         inactive = np.concatenate([np.zeros((n, k), dtype=bool), ~active_rows], axis=1)
-        K = K + np.einsum("ni,ij->nij", inactive.astype(float), np.eye(C.shape[1]))
+        K = K + inactive[:, :, None] * np.eye(C.shape[1])
         rhs = np.where(inactive, 0.0, rhs)
     w, _, _ = solve_gram(K, rhs, rtol)
     x = x_fix + np.einsum("ncm,nc->nm", Cf, w)

@@ -145,6 +145,7 @@ def predict(
     first: str,
     later: str | None = None,
     neighbours: bool = True,
+    rounds: int | None = None,
 ) -> None:
     """Rounds of face guesses for the frames ``rows`` (in order), solved and checked in batch.
 
@@ -155,11 +156,12 @@ def predict(
         opt: options (``predict_rounds`` rounds).
         first: method name of the frames solved by the first guess; later: of the corrected
             guesses (default ``"corrected"``); neighbours: try the nearest solved frame's face.
+        rounds: number of rounds (default ``opt.predict_rounds``).
     """
     later = later or "corrected"
     rows = np.asarray(rows, dtype=int)
     state, active = state.copy(), active.copy()
-    for r in range(opt.predict_rounds):
+    for r in range(opt.predict_rounds if rounds is None else rounds):
         keep = ~cand.solved[rows]
         rows, state, active = rows[keep], state[keep], active[keep]
         if rows.size == 0:
