@@ -29,6 +29,7 @@ ALLOWED: dict[str, set[str]] = {
     "io": {"model"},
     "results": {"model", "solve", "io"},
     "pipeline": {"model", "solve", "io", "results"},
+    "parallel": {"model", "solve", "io", "results", "pipeline"},
     "bench": {"model", "solve", "io", "results", "pipeline", "paper"},
     "paper": {"model", "solve", "io", "results", "pipeline"},
     "studies": {"model", "solve", "io", "results", "pipeline", "paper"},

@@ -72,7 +72,7 @@ def test_wrap_state_carries_the_side_through_a_collinear_pose(params):
 
 def test_parallel_chunks_equal_one_call(params):
     """analyze_parallel on two processes gives the forces, statuses and paths of one call."""
-    from shoulder_pin.pipeline import analyze_parallel
+    from shoulder_pin.parallel import analyze_parallel
 
     motion = motion_slice(_motion(), 1200, 2800)  # through QP and infeasible frames
     whole = analyze(motion, params)
