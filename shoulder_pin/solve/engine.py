@@ -30,11 +30,14 @@ from shoulder_pin.solve.exact import phase_one, primal_active_set
 from shoulder_pin.solve.least_violation import least_violation
 from shoulder_pin.solve.linalg import FREE, LOWER, UPPER, Scaled, pseudo_inverse_solution
 from shoulder_pin.solve.piqp_qp import piqp_null_space
-from shoulder_pin.solve.predict import Candidates, face_states, predict
+from shoulder_pin.solve.predict import Candidates, face_states, neighbour_faces, predict
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
 from shoulder_pin.solve.result import Recruitment
 
 logger = logging.getLogger(__name__)
+
+SEED_STRIDE = 16
+"""Every SEED_STRIDE-th unsolved frame is solved first; the others start from its face."""
 
 
 def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None) -> Recruitment:
@@ -92,7 +95,25 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         if rows.size == 0 or p:
             return
         sub = problem.take(rows)
-        F_ls[rows], unique[rows] = least_violation(sub.A, sub.b, sub.lower, sub.upper)
+        # Seeds first (every SEED_STRIDE-th frame), then the others from the face of their
+        # nearest seed (infeasible frames come in runs too).
+        seeds = np.zeros(rows.size, dtype=bool)
+        seeds[::SEED_STRIDE] = True
+        F_ls[rows[seeds]], unique[rows[seeds]] = least_violation(
+            sub.A[seeds], sub.b[seeds], sub.lower[seeds], sub.upper[seeds]
+        )
+        rest = ~seeds
+        if rest.any():
+            state_ls = np.where(
+                F_ls[rows] <= sub.lower + opt.bound_tol_N,
+                LOWER,
+                np.where(F_ls[rows] >= sub.upper - opt.bound_tol_N, UPPER, FREE),
+            )
+            pos = np.arange(rows.size)
+            near = pos[seeds][np.clip(np.searchsorted(pos[seeds], pos[rest]) - 1, 0, None)]
+            F_ls[rows[rest]], unique[rows[rest]] = least_violation(
+                sub.A[rest], sub.b[rest], sub.lower[rest], sub.upper[rest], state_ls[near]
+            )
         y = sub.b - np.einsum("nkm,nm->nk", sub.A, F_ls[rows])
         ok, _ = farkas_conditions(sub, F_ls[rows], y, None, opt)
         proven[rows[ok]] = True
@@ -103,17 +124,26 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         run_piqp(todo)
         screen(np.flatnonzero(~cand.solved))
     else:
-        # Two rounds, then the infeasible frames are set aside (they would fail every guess),
-        # then the remaining rounds from the pseudo-inverse's guess or the neighbours' faces.
+        # Seeds first (every SEED_STRIDE-th frame, all rounds), then every other frame from the
+        # face of its nearest solved frame (consecutive frames almost always share it), two
+        # rounds; then the infeasible frames are set aside (they would fail every guess), then
+        # the remaining rounds.
+        seeds = todo[::SEED_STRIDE]
+        predict(problem, sc, seeds, state0[seeds], rows0[seeds], cand, opt, first="predicted")
+        todo = np.flatnonzero(~cand.solved)
+        src = neighbour_faces(cand.solved, prefer_next=False)[todo]
+        has = src >= 0
+        guess = np.where(has[:, None], cand.state[np.maximum(src, 0)], state0[todo])
+        guess_rows = np.where(has[:, None], cand.rows[np.maximum(src, 0)], rows0[todo])
         predict(
             problem,
             sc,
             todo,
-            state0[todo],
-            rows0[todo],
+            guess,
+            guess_rows,
             cand,
             opt,
-            first="predicted",
+            first="neighbour",
             rounds=min(2, opt.predict_rounds),
         )
         screen(np.flatnonzero(~cand.solved))

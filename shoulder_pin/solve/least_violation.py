@@ -52,18 +52,19 @@ def facet_candidates(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarra
     g11, g12, g22 = np.sum(vi * vi, -1), np.sum(vi * vj, -1), np.sum(vj * vj, -1)
     li, ui, lj, uj = lo[:, pi], hi[:, pi], lo[:, pj], hi[:, pj]
     ti, tj = 1e-9 * span[:, pi], 1e-9 * span[:, pj]
+    At = np.swapaxes(A, 1, 2)  # (n, m, 3); batched matmul beats einsum at these sizes
+    proj0 = np.swapaxes(normal, 1, 2) @ A  # a_k . (a_i x a_j), (n, P, m)
     for sign in (1.0, -1.0):
-        proj = np.einsum("nim,nip->npm", A, sign * normal)  # a_k . s, (n, P, m)
-        F = np.where(proj > 0.0, hi[:, None, :], lo[:, None, :])
+        F = np.where(sign * proj0 > 0.0, hi[:, None, :], lo[:, None, :])
         F[:, cols, pi] = 0.0
         F[:, cols, pj] = 0.0
-        c = b[:, None, :] - np.einsum("nim,npm->npi", A, F)
+        c = b[:, None, :] - F @ At
         xi, xj, ok = _solve_gram_2x2(g11, g12, g22, np.sum(vi * c, -1), np.sum(vj * c, -1))
         ok &= (xi >= li - ti) & (xi <= ui + ti) & (xj >= lj - tj) & (xj <= uj + tj)
         F[:, cols, pi] = np.clip(xi, li, ui)
         F[:, cols, pj] = np.clip(xj, lj, uj)
-        r = np.einsum("nim,npm->npi", A, F) - b[:, None, :]
-        obj = np.where(ok, np.einsum("npi,npi->np", r, r), np.inf)
+        r = F @ At - b[:, None, :]
+        obj = np.where(ok, np.sum(r * r, axis=-1), np.inf)
         best = np.argmin(obj, axis=1)
         o = obj[np.arange(n), best]
         better = o < best_obj
@@ -111,22 +112,67 @@ def bvls(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.nda
     return lsq_linear(A, b, bounds=(lo, hi), method="bvls", tol=1e-14, lsmr_tol=None).x
 
 
+def face_least_squares(
+    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray, state: np.ndarray
+) -> np.ndarray:
+    """Min |A F - b|^2 with the forces of code 1 (2) at their lower (upper) bound, the rest free.
+
+    Args:
+        A: (n, k, m); b: (n, k); lo, hi: (n, m); state: codes 0/1/2 per force, shape (n, m).
+
+    Returns:
+        F (n, m), the free forces from the normal equations (a tiny ridge keeps singular faces
+        solvable; whatever comes out is checked by :func:`least_squares_kkt`).
+    """
+    free = state == 0
+    F = np.where(state == 1, lo, np.where(state == 2, hi, 0.0))
+    c = b - np.einsum("nkm,nm->nk", A, F)
+    Af = A * free[:, None, :]
+    K = np.swapaxes(Af, 1, 2) @ Af
+    size = np.trace(K, axis1=1, axis2=2)[:, None, None] + 1e-300
+    eye = np.eye(A.shape[2])
+    K = K + size * (eye * ~free[:, :, None] + 1e-15 * eye)  # fixed rows: identity, same scale
+    rhs = np.einsum("nkm,nk->nm", Af, c)
+    x = np.linalg.solve(K, rhs[:, :, None])[:, :, 0]  # singular faces: checked after
+    return np.where(free, x, F)
+
+
 def least_violation(
-    A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
+    A: np.ndarray,
+    b: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    guess: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Minimize |A F - b|^2 s.t. lo <= F <= hi, exactly, for many frames at once.
 
     Args:
         A: (n, k, m); b: (n, k); lo, hi: (n, m).
+        guess: a face per frame to try first (codes 0 free, 1 lower, 2 upper; -1 rows: none),
+            shape (n, m), e.g. a neighbouring frame's (:func:`face_least_squares`).
 
     Returns:
-        F (n, m), the minimizer (facet candidates where they verify, BVLS elsewhere), and
+        F (n, m), the minimizer (the guessed face, facet candidates or BVLS: whichever first
+        verifies), and
         unique (n,) bool: that minimizer is the only bounded force with its moment (so it is
         also the least-cost one).
     """
     k = A.shape[1]
-    F = facet_candidates(A, b, lo, hi) if k == 3 else np.full(A.shape[::2], np.nan)
-    verified, unique = least_squares_kkt(A, b, lo, hi, F)
+    F = np.full(A.shape[::2], np.nan)
+    verified = np.zeros(A.shape[0], dtype=bool)
+    unique = np.zeros(A.shape[0], dtype=bool)
+    if guess is not None:
+        g = np.flatnonzero(guess[:, 0] >= 0)
+        if g.size:
+            Fg = np.clip(face_least_squares(A[g], b[g], lo[g], hi[g], guess[g]), lo[g], hi[g])
+            ok, uq = least_squares_kkt(A[g], b[g], lo[g], hi[g], Fg)
+            F[g[ok]], verified[g], unique[g] = Fg[ok], ok, uq
+    todo = np.flatnonzero(~verified)
+    if k == 3 and todo.size:
+        F[todo] = facet_candidates(A[todo], b[todo], lo[todo], hi[todo])
+        verified[todo], unique[todo] = least_squares_kkt(
+            A[todo], b[todo], lo[todo], hi[todo], F[todo]
+        )
     for j in np.flatnonzero(~verified):
         F[j] = bvls(A[j], b[j], lo[j], hi[j])
     if (~verified).any():

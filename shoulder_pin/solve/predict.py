@@ -103,7 +103,7 @@ def face_states(
     return st, act
 
 
-def _neighbour_faces(solved: np.ndarray, prefer_next: bool) -> np.ndarray:
+def neighbour_faces(solved: np.ndarray, prefer_next: bool) -> np.ndarray:
     """Index of the nearest solved frame before (else after) each frame, -1 where none."""
     n = solved.size
     idx = np.arange(n)
@@ -170,7 +170,7 @@ def predict(
         F, lam, eta = face_solution(sub, state, active, opt.rank_rtol)
         ok, nu = cand.offer(problem, rows, F, lam, eta, first if r == 0 else later, opt)
         if neighbours and not ok.all():
-            src = _neighbour_faces(cand.solved, prefer_next=r % 2 == 1)[rows]
+            src = neighbour_faces(cand.solved, prefer_next=r % 2 == 1)[rows]
             try_nb = ~ok & (src >= 0)
             if try_nb.any():
                 nb_state = cand.state[src[try_nb]]
