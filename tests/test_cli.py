@@ -120,7 +120,11 @@ def test_bad_parameter_override_is_one_line(tmp_path, capsys):
 
 
 def test_streamed_simulation_equals_the_single_run(tmp_path, capsys):
-    """Simulate gives the same table whatever --chunk-frames (the frames written at a time)."""
+    """Simulate gives the same table whatever --chunk-frames (the frames written at a time).
+
+    Text columns are identical; numbers equal to rounding (1e-12 relative): the batched linear
+    algebra is not bitwise independent of where a chunk starts.
+    """
     one, streamed = tmp_path / "one", tmp_path / "streamed"
     base = ["simulate", "slow-abduction-rotation", "--frames", "120"]
     assert main([*base, "--out", str(one)]) == 0
@@ -130,7 +134,10 @@ def test_streamed_simulation_equals_the_single_run(tmp_path, capsys):
     b, _ = read_table_csv(streamed / "slow-abduction-rotation.results.csv")
     assert list(a) == list(b)
     for name in a:
-        assert np.array_equal(a[name], b[name]), name
+        if a[name].dtype.kind in "US":
+            assert np.array_equal(a[name], b[name]), name
+        else:
+            np.testing.assert_allclose(a[name], b[name], rtol=1e-12, atol=1e-12, err_msg=name)
 
 
 def test_version_flag(capsys):

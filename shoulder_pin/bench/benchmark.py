@@ -37,16 +37,16 @@ def compare(batched_F, batched_status, naive_F, naive_status) -> dict[str, float
 
 
 def _best_run(motion, params, arm, options, repeats):
-    """The fastest of ``repeats`` runs: (seconds, timings, results)."""
-    best, best_t, res = np.inf, {}, None
+    """The fastest of ``repeats`` runs: (seconds, timings, results, CPU seconds of that run)."""
+    best, best_t, res, cpu = np.inf, {}, None, np.inf
     for _ in range(max(repeats, 1)):
         timings: dict[str, float] = {}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = analyze(motion, params, arm=arm, options=options, timings=timings)
         dt = time.perf_counter() - t0
         if dt < best:
-            best, best_t, res = dt, timings, out
-    return best, best_t, res
+            best, best_t, res, cpu = dt, timings, out, time.process_time() - c0
+    return best, best_t, res, cpu
 
 
 def proposer_shares(method: np.ndarray) -> str:
@@ -91,15 +91,15 @@ def run_benchmark(
         f" batched solver: {solver}",
     ]
     analyze(motion_slice(motion, 0, min(200, n_frames)), params, arm=arm, options=options)
-    best, best_t, res = _best_run(motion, params, arm, options, repeats)
+    best, best_t, res, cpu = _best_run(motion, params, arm, options, repeats)
     rec = res.recruitment
     piqp_options = RecruitmentOptions(solver="piqp")
-    t_piqp, _, res_piqp = _best_run(motion, params, arm, piqp_options, 1)
+    t_piqp, _, res_piqp, cpu_piqp = _best_run(motion, params, arm, piqp_options, 1)
     n_ref = n_frames if naive_frames is None else min(naive_frames, n_frames)
     part = motion if n_ref == n_frames else motion_slice(motion, 0, n_ref)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     naive = analyze_naive(part, params, arm=arm)
-    t_naive = time.perf_counter() - t0
+    t_naive, cpu_naive = time.perf_counter() - t0, time.process_time() - c0
     fps_b = n_frames / best
     fps_n = n_ref / t_naive
     cmp = compare(res.F[:n_ref], res.status[:n_ref], naive.F, naive.status)
@@ -114,18 +114,19 @@ def run_benchmark(
     piqp_calls = res_piqp.recruitment.n_qp
     lines += [
         f"frames: {counts}; proposers: {proposer_shares(rec.method)}; PIQP calls: {rec.n_qp}",
-        f"batched: {best:.3f} s (best of {repeats}) = {fps_b:,.0f} frames/s",
+        f"batched: {best:.3f} s (best of {repeats}) = {fps_b:,.0f} frames/s"
+        f" (CPU {cpu:.3f} s = {n_frames / cpu:,.0f} frames per CPU second)",
         "  split: "
         + ", ".join(
             f"{k} {best_t.get(k, 0.0):.3f} s ({100 * best_t.get(k, 0.0) / best:.0f}%)"
             for k in STAGES
         ),
         f"PIQP on every QP frame (solver=piqp, the paper's method): {t_piqp:.3f} s"
-        f" = {n_frames / t_piqp:,.0f} frames/s, {piqp_calls} PIQP calls;"
+        f" = {n_frames / t_piqp:,.0f} frames/s (CPU {cpu_piqp:.3f} s), {piqp_calls} PIQP calls;"
         f" against the batched: max |dF| = {cmp_piqp['max_dF_N']:.2e} N,"
         f" status mismatches = {cmp_piqp['status_mismatches']}",
         f"naive (per frame, PIQP on every frame): {t_naive:.3f} s for {n_ref} frames"
-        f" = {fps_n:,.0f} frames/s"
+        f" = {fps_n:,.0f} frames/s (CPU {cpu_naive:.3f} s)"
         + ("" if n_ref == n_frames else f" (EXTRAPOLATED from {n_ref} of {n_frames} frames)"),
         f"agreement on {n_ref} frames: max |dF| = {cmp['max_dF_N']:.2e} N (all frames, incl."
         f" infeasible best effort), {cmp['max_dF_solved_N']:.2e} N (solved frames),"
