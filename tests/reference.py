@@ -79,12 +79,19 @@ def reference_qp(
         RuntimeError: Clarabel neither solves a frame to full accuracy nor proves it infeasible
             in any formulation (the reference cannot judge it).
     """
+    F, feasible, _ = _reference(A, b, e, lo, hi, G, h)
+    return F, feasible
+
+
+def _reference(A, b, e, lo, hi, G, h):
+    """:func:`reference_qp` and, per frame, whether only 'almost solved' answers were had."""
     n, _, m = A.shape
     e, lo, hi = (np.broadcast_to(np.asarray(x, dtype=float), (n, m)) for x in (e, lo, hi))
     F = np.full((n, m), np.nan)
     feasible = np.zeros(n, dtype=bool)
+    almost = np.zeros(n, dtype=bool)
     for j in range(n):
-        seen = []
+        seen, rough = [], None
         for scaling, equilibrate in _VARIANTS:
             status, x = _one_frame(
                 A[j],
@@ -103,9 +110,13 @@ def reference_qp(
                 break
             if status == clarabel.SolverStatus.PrimalInfeasible:
                 break
+            if status == clarabel.SolverStatus.AlmostSolved and rough is None:
+                rough = x
         else:
-            raise RuntimeError(f"frame {j}: Clarabel could not judge it ({', '.join(seen)})")
-    return F, feasible
+            if rough is None:
+                raise RuntimeError(f"frame {j}: Clarabel could not judge it ({', '.join(seen)})")
+            F[j], feasible[j], almost[j] = rough, True, True  # judged by its cost only
+    return F, feasible, almost
 
 
 def sweep(elevation_deg: np.ndarray) -> np.ndarray:
@@ -122,20 +133,21 @@ def assert_matches_reference(A, b, e, lo, hi, F, status, tol_N=1e-6, G=None, h=N
     to ``tol_N``, except where Clarabel stopped short of the optimum: where F (checked feasible
     here) costs less than Clarabel's answer, Clarabel's is not the optimum (the QP is strictly
     convex), which happens at vertices without strict complementarity (e.g. b = 0 with F = 0).
-    Such frames may be at most 2 % of them.
+    Frames that Clarabel only 'almost solved' in every formulation are judged the same way. Such
+    frames may be at most 2 % of them.
     """
-    F_ref, feasible = reference_qp(A, b, e, lo, hi, G, h)
+    F_ref, feasible, almost = _reference(A, b, e, lo, hi, G, h)
     solved = np.asarray(status) == "solved"
     assert np.array_equal(feasible, solved), np.flatnonzero(feasible != solved)
     n, _, m = A.shape
     e = np.broadcast_to(np.asarray(e, dtype=float), (n, m))
     d = np.max(np.abs(F - F_ref), axis=1)
-    far = solved & ~(d <= tol_N)
+    far = solved & (~(d <= tol_N) | almost)
     if far.any():
         res = np.max(np.abs(np.einsum("nkm,nm->nk", A[far], F[far]) - b[far]), axis=1)
         assert np.all(res <= 1e-8 * (1.0 + np.abs(b[far]).max(axis=1)))
         cost = np.sum(e[far] * F[far] ** 2, axis=1)
         cost_ref = np.sum(e[far] * F_ref[far] ** 2, axis=1)
-        assert np.all(cost < cost_ref), (np.flatnonzero(far), d[far])
+        assert np.all(cost < cost_ref * (1.0 + 1e-12) + 1e-12), (np.flatnonzero(far), d[far])
         assert far.sum() <= max(1, 0.02 * solved.sum())
     return int(solved.sum())

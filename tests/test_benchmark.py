@@ -36,7 +36,8 @@ def test_piqp_path_agrees_with_the_default_path(params, arm):
     b = analyze(part, params, arm=arm, options=RecruitmentOptions(solver="piqp"))
     assert np.array_equal(a.status, b.status)
     assert np.max(np.abs(a.F - b.F)) < 1e-6
-    assert b.recruitment.n_qp > 0 and a.recruitment.n_qp < b.recruitment.n_qp
+    assert b.recruitment.n_piqp > 0 and a.recruitment.n_piqp < b.recruitment.n_piqp
+    assert a.recruitment.n_qp == b.recruitment.n_qp
 
 
 def test_chunked_equals_unchunked(params, arm, tmp_path):

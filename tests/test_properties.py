@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from reference import reference_qp
+from reference import assert_matches_reference, reference_qp
 from reference_paths import shortest_length
 
 from shoulder_pin.model.moment_arms import moment_arms
@@ -203,12 +203,10 @@ def test_random_feasible_recruitment_is_solved_and_optimal(seed, p_lo, p_hi, sha
     b = np.einsum("nim,nm->ni", A, F_star)
     e = rng.uniform(5, 15, m) ** -exponent
     rec = recruit(A, b, e, lo, hi)
-    F_ref, feasible = reference_qp(A, b, e, lo, hi)
-    assert feasible.all()
     solved = rec.status == SOLVED
     assert solved.all()  # degenerate ones too: the exact active-set method
     assert np.all(np.isfinite(rec.F))
-    assert np.max(np.abs(rec.F[solved] - F_ref[solved]), initial=0.0) <= 1e-6 * hi.max()
+    assert assert_matches_reference(A, b, e, lo, hi, rec.F, rec.status, 1e-6 * hi.max()) == n
     assert np.max(np.abs(rec.residual[solved]), initial=0.0) <= 1e-6
 
 

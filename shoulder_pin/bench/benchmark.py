@@ -111,9 +111,9 @@ def run_benchmark(
     tracemalloc.stop()
     maxrss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     counts = {str(s): int(np.sum(res.status == s)) for s in np.unique(res.status)}
-    piqp_calls = res_piqp.recruitment.n_qp
+    piqp_calls = res_piqp.recruitment.n_piqp
     lines += [
-        f"frames: {counts}; proposers: {proposer_shares(rec.method)}; PIQP calls: {rec.n_qp}",
+        f"frames: {counts}; proposers: {proposer_shares(rec.method)}; PIQP calls: {rec.n_piqp}",
         f"batched: {best:.3f} s (best of {repeats}) = {fps_b:,.0f} frames/s"
         f" (CPU {cpu:.3f} s = {n_frames / cpu:,.0f} frames per CPU second)",
         "  split: "

@@ -69,7 +69,12 @@ class Recruitment:
 
     @property
     def n_qp(self) -> int:
-        """Number of frames where PIQP solved the null-space QP."""
+        """Number of frames that needed the QP (F0 outside the bounds), whatever solved them."""
+        return int(np.sum(self.method != "pseudo-inverse"))
+
+    @property
+    def n_piqp(self) -> int:
+        """Number of frames where PIQP solved the null-space QP (PIQP calls)."""
         return int(np.sum(self.piqp_status != ""))
 
     @property
