@@ -162,6 +162,8 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         run_piqp(np.flatnonzero(~cand.solved & ~proven))
     _exact(problem, sc, np.flatnonzero(~cand.solved & ~proven), F_ls, proven, cand, opt)
     _best_effort(problem, sc, np.flatnonzero(proven), F_ls, unique, cand, opt)
+    never = ~np.all(np.isfinite(cand.F), axis=1)  # no proposal at all: F0 within the bounds
+    cand.F[never] = np.clip(F0[never], lo[never], hi[never])
     cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)
     solved = cert.kkt_ok
     method = np.where(solved | cert.farkas_ok, cand.method, "none")
@@ -196,11 +198,12 @@ def _exact(problem, sc, rows, F_ls, proven, cand, opt) -> None:
             if not np.all(np.isfinite(F_ls[j])):
                 F_ls[j] = least_violation(A[None], b[None], lo[None], hi[None])[0][0]
             start, gap = F_ls[j], np.max(np.abs(A @ F_ls[j] - b))
-            y = z = None
+            y, z = b - A @ start, np.zeros(0)
         else:
             start, gap, y, z = phase_one(A, b, lo, hi, G, h)
         if gap > tol[j]:
-            if y is not None and np.all(np.isfinite(y)):
+            cand.F[j] = start  # the best effort (bounded), whether or not a proof follows
+            if np.all(np.isfinite(y)):
                 sub = problem.take([j])
                 ok, _ = farkas_conditions(sub, start[None], y[None], z[None], opt)
                 if ok[0]:
