@@ -289,6 +289,10 @@ def test_the_cli_runs_a_study_on_a_separate_dask_scheduler_and_worker(serial, tm
                     "--no-dashboard",
                     "--scheduler-file",
                     str(sched_file),
+                    # If this test is killed before its cleanup, the scheduler ends itself
+                    # after 5 idle minutes and the worker 60 s later (--death-timeout).
+                    "--idle-timeout",
+                    "300s",
                 ],
                 env,
                 tmp_path / "scheduler.log",
