@@ -2,8 +2,10 @@
 
 This is the one place that strings the steps together (see the data flow in the README).
 
-Everything is vectorized over frames except Pinocchio's RNEA (a lean loop of ``pin.rnea``) and the
-PIQP solves of the frames whose pseudo-inverse solution violates a bound. Memory is linear in the
+Everything is vectorized over frames: Pinocchio's RNEA of the rigid arm in one
+``pin.rneaInParallel`` call, the recruitment by the batched engine of :mod:`shoulder_pin.solve`
+(PIQP only on the frames its batched proposers leave, or on every QP frame with
+``RecruitmentOptions(solver="piqp")``). Memory is linear in the
 number of frames; :func:`analyze_chunks` and :func:`analyze_to_csv` process long inputs in chunks
 (a collinear frame at a chunk boundary takes its plane from the previous chunk) and give the same
 numbers as one :func:`analyze` call.
