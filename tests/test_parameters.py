@@ -102,12 +102,15 @@ def test_bad_overrides_name_the_key(params: ModelParameters, key, value, match):
 
 
 def test_bad_file_names_file_and_key(tmp_path):
-    """A parameter file with a missing muscle names the file and the muscle."""
+    """A parameter file whose muscle lacks a field names the file, the muscle and the field."""
     from shoulder_pin.model.parameters import default_parameters_path
 
     text = default_parameters_path().read_text()
-    cut = text[: text.index("[muscles.IS]")]
+    cut = text.replace("pcsa_cm2 = 15.0\ninsertion_mm = [5.0, -21.0, 8.0]", "pcsa_cm2 = 15.0")
+    assert cut != text
     bad = tmp_path / "bad.toml"
     bad.write_text(cut)
-    with pytest.raises(ParameterError, match=r"bad\.toml.*missing muscle\(s\) IS"):
+    with pytest.raises(
+        ParameterError, match=r"bad\.toml.*missing parameter\(s\) 'muscles\.IS\.insertion_mm'"
+    ):
         load_parameters(bad)

@@ -83,13 +83,40 @@ BAD_PARAMETER_FILES = [
     ),
     pytest.param(
         DEFAULT_TOML + "\n[muscles.TM]\npcsa_cm2 = 3.0\n",
-        r"unknown parameter key\(s\) 'muscles\.TM' \(allowed in \[muscles\]: AD, IS, MD,",
-        id="unknown-muscle",
+        r"missing parameter\(s\) 'muscles\.TM\.origin_mm', 'muscles\.TM\.insertion_mm',"
+        r" 'muscles\.TM\.wrap_radius_mm' \(a muscle needs",
+        id="incomplete-muscle",
     ),
     pytest.param(
-        DEFAULT_TOML[: DEFAULT_TOML.index("[muscles.IS]")],
-        r"missing muscle\(s\) IS in \[muscles\]",
-        id="missing-muscle",
+        DEFAULT_TOML[: DEFAULT_TOML.index("[muscles.MD]")] + "[muscles]\n",
+        r"\[muscles\] defines no muscle",
+        id="no-muscle",
+    ),
+    pytest.param(
+        DEFAULT_TOML + "\n[muscles.MD]\npcsa_cm2 = 3.0\n",
+        r"not valid TOML: Cannot declare \('muscles', 'MD'\) twice",
+        id="duplicate-muscle",
+    ),
+    pytest.param(
+        DEFAULT_TOML.replace("[muscles.AD]", "[muscles.md]"),
+        r"\[muscles\.md\]: duplicate muscle name \(same as \[muscles\.MD\] up to case\)",
+        id="duplicate-muscle-case",
+    ),
+    pytest.param(
+        DEFAULT_TOML.replace("[muscles.AD]", '[muscles."anterior deltoid"]'),
+        r"\[muscles\.anterior deltoid\]: muscle name 'anterior deltoid' must be a letter",
+        id="bad-muscle-name",
+    ),
+    pytest.param(
+        _edit("wrap_radius_mm = 26.0", "wrap_radius_mm = 26.0\nwrap_centre_mm = [20.0, 0.0, 0.0]"),
+        r"muscles\.SS\.insertion_mm = \[26\.0, 0\.0, 7\.0\]: 9\.22 mm from the centre of its"
+        r" wrapping sphere, muscles\.SS\.wrap_centre_mm = \[20\.0, 0\.0, 0\.0\], inside",
+        id="insertion-inside-off-centre-sphere",
+    ),
+    pytest.param(
+        _edit("wrap_radius_mm = 26.0", "wrap_radius_mm = 26.0\nwrap_centre_mm = [0.3, 0.0]"),
+        r"muscles\.SS\.wrap_centre_mm = \[0\.3, 0\.0\]: must be a list of three numbers",
+        id="bad-sphere-centre",
     ),
     pytest.param(
         _edit("f_min_N = 0.0 ", "# f_min_N = 0.0 "),

@@ -1,10 +1,11 @@
 """Moment arms: B (humerus frame), the projection P = J^T and W = P B (Eq. 4-6).
 
 B's column i is the moment about the joint centre of muscle i per unit tension, r_i x d_i (Eq. 4),
-computed at the insertion and expressed in the humerus frame; for a path wrapped on a sphere
-centred on the joint its norm is the sphere's radius. W = P B maps forces to the generalized forces
-of the YXY angles, Q = W F (Eq. 5), and equals -dL/dq with the scapula held still. B itself is the
-singularity-free body-frame form: M = B F, with no gimbal lock at theta = 0.
+computed on the humerus (at the insertion, plus the contact force on an off-centre sphere; see
+:meth:`MusclePaths.moments_about_joint`) and expressed in the humerus frame; for a path wrapped on
+a sphere centred on the joint its norm is the sphere's radius. W = P B maps forces to the
+generalized forces of the YXY angles, Q = W F (Eq. 5), and equals -dL/dq with the scapula held
+still. B itself is the singularity-free body-frame form: M = B F, with no gimbal lock at theta = 0.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ class MomentArms:
 
 def moment_arms(paths: MusclePaths) -> MomentArms:
     """B, P and W for the given paths (vectorized over frames)."""
-    m_fixed = paths.wrap.moment_at_insertion()  # (n, m, 3), fixed frame
+    m_fixed = paths.moments_about_joint()  # (n, m, 3), fixed frame
     B = np.einsum("nji,nmj->nim", paths.R_humerus, m_fixed)  # R^T m, as columns
     P = projection_matrix(paths.q)
     return MomentArms(B=B, P=P, W=P @ B, names=paths.names)

@@ -3,8 +3,9 @@
 The scapula carries the origins and turns about the fixed x axis through the joint centre by
 k * theta (rhythm k, ``rhythm.scapular_ratio``; k = 1/3 for glenohumeral : scapulothoracic = 2 : 1),
 theta staying the thoraco-humeral angle. The humerus carries the insertions, R = Ry Rx Ry (q).
-Each muscle wraps over its sphere centred on the joint centre (see :mod:`sphere_wrapping`).
-Everything is in the fixed frame and vectorized over frames.
+Each muscle wraps over its sphere (see :mod:`shoulder_pin.model.wrapping`); the sphere belongs to
+the humerus and is centred on the joint centre unless the file gives ``wrap_centre_mm``. Everything
+is in the fixed frame and vectorized over frames.
 """
 
 from __future__ import annotations
@@ -43,21 +44,30 @@ def insertions_fixed(params: ModelParameters, q: np.ndarray) -> np.ndarray:
     return np.einsum("...ij,mj->...mi", humerus_rotation(q), params.insertions_humerus_m)
 
 
+def sphere_centres_fixed(params: ModelParameters, q: np.ndarray) -> np.ndarray:
+    """Wrapping sphere centres (they turn with the humerus), shape (..., n_muscles, 3) [m]."""
+    return np.einsum("...ij,mj->...mi", humerus_rotation(q), params.wrap_centres_humerus_m)
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class MusclePaths:
-    """The six paths at every frame, in the fixed frame.
+    """The muscles' paths at every frame, in the fixed frame.
 
     Attributes:
         q: humerus angles, shape (n, 3) [rad].
         R_humerus: humerus orientations, shape (n, 3, 3).
-        wrap: the wrapped paths, sample shape (n, n_muscles).
+        wrap: the wrapped paths, sample shape (n, n_muscles), in coordinates centred on each
+            muscle's sphere (``wrap.origin`` is the origin minus ``centres``).
         names: muscle names, in column order.
+        centres: the sphere centres, shape (n, n_muscles, 3) [m], fixed frame (zero for spheres
+            centred on the joint).
     """
 
     q: np.ndarray
     R_humerus: np.ndarray
     wrap: SphereWrap
     names: tuple[str, ...]
+    centres: np.ndarray
 
     @property
     def lengths_m(self) -> np.ndarray:
@@ -71,7 +81,20 @@ class MusclePaths:
 
     def points(self, n_arc: int = 16) -> np.ndarray:
         """Polylines for drawing, shape (n, n_muscles, n_arc + 2, 3) [m], fixed frame."""
-        return self.wrap.points(n_arc)
+        return self.wrap.points(n_arc) + self.centres[..., None, :]
+
+    def moments_about_joint(self) -> np.ndarray:
+        """Moment about the joint centre per unit tension, (n, n_muscles, 3) [m], fixed frame.
+
+        The muscle pulls its insertion along ``d_I``; the sphere (part of the humerus) takes the
+        contact force ``d_O - d_I``, whose line passes through the sphere's centre C. The moment
+        on the humerus is therefore ``(I - C) x d_I + C x d_O``: ``I x d_I`` for a sphere centred
+        on the joint, and equal to ``T_O x d_O`` at the origin-side contact point T_O.
+        """
+        w = self.wrap
+        return np.cross(w.insertion, w.direction_insertion) + np.cross(
+            self.centres, w.direction_origin
+        )
 
     def force_directions(self, side: str) -> np.ndarray:
         """Unit direction of each muscle's force on the humerus, (n, n_muscles, 3), fixed frame.
@@ -116,8 +139,9 @@ def muscle_paths(
     """
     q2 = np.atleast_2d(np.asarray(q, dtype=float))
     sq = None if scapula_q is None else np.atleast_2d(np.asarray(scapula_q, dtype=float))
-    origins = origins_fixed(params, q2, sq)
-    insertions = insertions_fixed(params, q2)
+    centres = sphere_centres_fixed(params, q2)
+    origins = origins_fixed(params, q2, sq) - centres
+    insertions = insertions_fixed(params, q2) - centres
     wrap = wrap_sphere(
         origins,
         insertions,
@@ -126,4 +150,10 @@ def muscle_paths(
         names=params.muscle_names,
         previous=previous if continuous else None,
     )
-    return MusclePaths(q=q2, R_humerus=humerus_rotation(q2), wrap=wrap, names=params.muscle_names)
+    return MusclePaths(
+        q=q2,
+        R_humerus=humerus_rotation(q2),
+        wrap=wrap,
+        names=params.muscle_names,
+        centres=centres,
+    )

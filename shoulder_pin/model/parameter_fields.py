@@ -128,8 +128,10 @@ def ranged(raw: Mapping[str, Any], name: str, lo: float, hi: float, unit: str) -
     return value
 
 
-def point(raw: Mapping[str, Any], name: str) -> np.ndarray:
-    """The point [X, Y, Z] in mm at dotted key ``name``, shape (3,), norm in POINT_NORM_MM."""
+def point(
+    raw: Mapping[str, Any], name: str, norm_mm: tuple[float, float] = POINT_NORM_MM
+) -> np.ndarray:
+    """The point [X, Y, Z] in mm at dotted key ``name``, shape (3,), its norm within ``norm_mm``."""
     key = name.rpartition(".")[2]
     if key not in raw:
         raise ParameterError(f"missing parameter {name!r}")
@@ -144,7 +146,7 @@ def point(raw: Mapping[str, Any], name: str) -> np.ndarray:
     if not np.all(np.isfinite(p)):
         raise ParameterError(f"{name} = {value!r}: must be finite")
     norm = float(np.linalg.norm(p))
-    lo, hi = POINT_NORM_MM
+    lo, hi = norm_mm
     if not lo <= norm <= hi:
         raise ParameterError(
             f"{name} = {value!r}: {norm:g} mm from the joint centre, outside [{lo:g}, {hi:g}] mm"

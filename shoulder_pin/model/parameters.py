@@ -166,6 +166,11 @@ class ModelParameters:
         return readonly(np.array([m.wrap_radius_m for m in self.muscles]))
 
     @cached_property
+    def wrap_centres_humerus_m(self) -> np.ndarray:
+        """Wrapping sphere centres in the humerus frame, shape (n_muscles, 3) [m], read-only."""
+        return readonly(np.array([m.wrap_centre_humerus_m for m in self.muscles]))
+
+    @cached_property
     def pcsa_m2(self) -> np.ndarray:
         """PCSA, shape (n_muscles,) [m^2], read-only."""
         return readonly(np.array([m.pcsa_m2 for m in self.muscles]))
