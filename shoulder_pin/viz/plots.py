@@ -31,7 +31,53 @@ MUSCLE_COLORS: dict[str, str] = {
     "SC": "#2ca02c",
     "IS": "#9467bd",
 }
-"""One colour per muscle, shared by every figure."""
+"""The colours of the paper's six muscles, shared by every figure."""
+
+_EXTRA_COLOURS: tuple[str, ...] = (
+    "#17becf",
+    "#bcbd22",
+    "#e377c2",
+    "#7f7f7f",
+    "#aec7e8",
+    "#ffbb78",
+    "#98df8a",
+    "#ff9896",
+    "#c5b0d5",
+    "#c49c94",
+    "#f7b6d2",
+    "#dbdb8d",
+    "#9edae5",
+    "#393b79",
+)
+"""Colours for other muscles, in order (matplotlib's tab20 minus the six above)."""
+
+_LINE_STYLES = ("-", "--", "-.", ":")
+
+
+def muscle_styles(names: Sequence[str]) -> dict[str, dict[str, str]]:
+    """A distinct (colour, line style) per muscle, for any muscle set.
+
+    The paper's six muscles keep :data:`MUSCLE_COLORS`; the others take the unused colours in
+    order, then the same colours again with another line style, so no two muscles of a figure
+    look alike whatever their number.
+
+    Args:
+        names: the muscle names, in column order.
+
+    Returns:
+        name -> keyword arguments for matplotlib's ``plot`` (``color`` and ``linestyle``).
+    """
+    styles: dict[str, dict[str, str]] = {}
+    k = 0
+    for name in names:
+        if name in MUSCLE_COLORS:
+            styles[name] = {"color": MUSCLE_COLORS[name], "linestyle": "-"}
+            continue
+        colour = _EXTRA_COLOURS[k % len(_EXTRA_COLOURS)]
+        line = _LINE_STYLES[(k // len(_EXTRA_COLOURS)) % len(_LINE_STYLES)]
+        styles[name] = {"color": colour, "linestyle": line}
+        k += 1
+    return styles
 
 _ROW_TITLES = {
     "phi": "plane of elevation (phi row)",
@@ -74,10 +120,11 @@ def plot_moment_arms(
     """
     fig = Figure(figsize=(13, 4.2))
     axes = fig.subplots(1, 3, sharex=True)
+    styles = muscle_styles(names)
     for r, row in enumerate(ROWS):
         ax = axes[r]
         for m, name in enumerate(names):
-            ax.plot(elevation_deg, 1e3 * W[:, r, m], color=MUSCLE_COLORS.get(name), label=name)
+            ax.plot(elevation_deg, 1e3 * W[:, r, m], label=name, **styles[name])
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_title(_ROW_TITLES[row], fontsize=10)
         ax.set_xlabel("elevation [deg]")
@@ -91,8 +138,8 @@ def plot_moment_arms(
                 continue
             ang = literature["angle_deg"][sel] / (1.0 - scapular_ratio)
             lo, hi = -literature["high_mm"][sel], -literature["low_mm"][sel]
-            ax.fill_between(ang, lo, hi, color=MUSCLE_COLORS.get(name), alpha=0.18, lw=0)
-            ax.plot(ang, 0.5 * (lo + hi), ls=":", color=MUSCLE_COLORS.get(name), lw=1)
+            ax.fill_between(ang, lo, hi, color=styles[name]["color"], alpha=0.18, lw=0)
+            ax.plot(ang, 0.5 * (lo + hi), ls=":", color=styles[name]["color"], lw=1)
         ax.text(
             0.02,
             0.02,
@@ -102,7 +149,7 @@ def plot_moment_arms(
             fontsize=7,
             va="bottom",
         )
-    axes[2].legend(loc="best", fontsize=8)
+    axes[2].legend(loc="best", fontsize=8, ncol=1 + (len(names) - 1) // 8)
     fig.suptitle("Muscle moment arms in scapular-plane abduction (cf. Fig. 3 of the paper)")
     fig.tight_layout()
     return _save(fig, path, force)
@@ -121,8 +168,9 @@ def plot_forces(
     for j, (label, res) in enumerate(results.items()):
         elev = res.motion.elevation_deg()
         top, bottom = axes[0, j], axes[1, j]
+        styles = muscle_styles(res.params.muscle_names)
         for m, name in enumerate(res.params.muscle_names):
-            top.plot(elev, res.F_pct_max[:, m], color=MUSCLE_COLORS.get(name), label=name)
+            top.plot(elev, res.F_pct_max[:, m], label=name, **styles[name])
         infeasible = res.status != "solved"
         R = res.R_bw_pct
         bottom.plot(elev, np.where(infeasible, np.nan, R), color="k", label="solved")
@@ -158,7 +206,8 @@ def plot_forces(
             ax.grid(alpha=0.3)
     axes[0, 0].set_ylabel("muscle force [% of F_max]")
     axes[1, 0].set_ylabel("joint reaction [% body weight]")
-    axes[0, -1].legend(fontsize=8, loc="upper left")
+    n_muscles = max(r.params.n_muscles for r in results.values())
+    axes[0, -1].legend(fontsize=8, loc="upper left", ncol=1 + (n_muscles - 1) // 8)
     fig.suptitle("Muscle forces and glenohumeral reaction (cf. Fig. 4 of the paper)")
     fig.tight_layout()
     return _save(fig, path, force)
