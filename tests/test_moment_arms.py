@@ -152,3 +152,59 @@ def test_plane_and_rotation_rows_ad_pd_and_sc_is_are_antagonists(params, row):
     assert np.max(np.abs(W[:, [n.index("MD"), n.index("SS")]])) < 1e-15
     assert np.all(W[:, n.index("AD")] * W[:, n.index("PD")] < 0)
     assert np.all(W[:, n.index("SC")] * W[:, n.index("IS")] < 0)
+
+
+def test_off_centre_sphere_w_equals_minus_dl_dq(params):
+    """With wrapping spheres off the joint centre (on the humerus), W = -dL/dq still holds.
+
+    The spheres' centres are moved by 5-7 mm in the humerus frame and the poses are random,
+    so wrapped and straight paths both occur; W from the moment on the humerus (insertion plus
+    the contact force through the sphere's centre) matches the length gradient to 1e-6 relative.
+    """
+    centres = {"IS": [-4.0, 3.0, -3.0], "SS": [-5.0, 2.0, 4.0], "SC": [-3.0, -4.0, 0.0]}
+    shifted = params.with_overrides({})
+    raw = dict(shifted.raw)
+    raw["muscles"] = {
+        name: {**node, **({"wrap_centre_mm": centres[name]} if name in centres else {})}
+        for name, node in raw["muscles"].items()
+    }
+    from shoulder_pin.model.parameters import parameters_from_dict
+
+    off = parameters_from_dict(raw)
+    assert np.count_nonzero(np.any(off.wrap_centres_humerus_m != 0.0, axis=1)) == len(centres)
+    q = np.random.default_rng(7).uniform([-1.5, -2.8, -1.5], [1.5, -0.05, 1.5], (300, 3))
+    paths = muscle_paths(off, q, continuous=False)
+    for name in centres:
+        assert paths.wrapped[:, off.muscle_names.index(name)].any()
+    W = moment_arms(paths).W
+    fd = _fd_length_gradient(off, q)
+    scale = np.max(off.wrap_radii_m) * 3
+    assert np.max(np.abs(W + fd)) < 1e-6 * scale
+    # and the moment arms did change: the centre is not ignored
+    W0 = moment_arms(muscle_paths(params, q, continuous=False)).W
+    moved = [off.muscle_names.index(n) for n in centres]
+    assert np.max(np.abs(W[:, :, moved] - W0[:, :, moved])) > 1e-3
+
+
+def test_off_centre_moment_equals_moment_at_origin_tangent(params):
+    """For an off-centre sphere the moment on the humerus equals T_O x d_O (absolute T_O)."""
+    from shoulder_pin.model.parameters import parameters_from_dict
+
+    raw = dict(params.raw)
+    raw["muscles"] = {  # the deltoids' origins pass 3 mm from their sphere: leave them centred
+        n: {**node, **({} if n in ("MD", "AD", "PD") else {"wrap_centre_mm": [-3.0, -2.0, -4.0]})}
+        for n, node in raw["muscles"].items()
+    }
+    off = parameters_from_dict(raw)
+    q = np.random.default_rng(3).uniform([-1.5, -2.8, -1.5], [1.5, -0.05, 1.5], (200, 3))
+    paths = muscle_paths(off, q, continuous=False)
+    w = paths.wrap
+    contact = np.where(w.wrapped[..., None], w.tangent_origin, w.insertion) + paths.centres
+    expected = np.cross(contact, w.direction_origin)
+    assert np.allclose(paths.moments_about_joint(), expected, rtol=0, atol=1e-12)
+    # the drawn polyline starts at the origin and ends at the insertion, in the fixed frame
+    pts = paths.points(8)
+    from shoulder_pin.model.muscle_paths import insertions_fixed, origins_fixed
+
+    assert np.allclose(pts[:, :, 0], origins_fixed(off, q), atol=1e-15)
+    assert np.allclose(pts[:, :, -1], insertions_fixed(off, q), atol=1e-15)

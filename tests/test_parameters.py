@@ -10,7 +10,9 @@ from shoulder_pin.model.parameters import (
     MUSCLE_NAMES,
     TABLE_TO_MODEL,
     ModelParameters,
+    default_parameters_path,
     load_parameters,
+    parameters_from_dict,
     parse_override,
 )
 
@@ -103,8 +105,6 @@ def test_bad_overrides_name_the_key(params: ModelParameters, key, value, match):
 
 def test_bad_file_names_file_and_key(tmp_path):
     """A parameter file whose muscle lacks a field names the file, the muscle and the field."""
-    from shoulder_pin.model.parameters import default_parameters_path
-
     text = default_parameters_path().read_text()
     cut = text.replace("pcsa_cm2 = 15.0\ninsertion_mm = [5.0, -21.0, 8.0]", "pcsa_cm2 = 15.0")
     assert cut != text
@@ -114,3 +114,85 @@ def test_bad_file_names_file_and_key(tmp_path):
         ParameterError, match=r"bad\.toml.*missing parameter\(s\) 'muscles\.IS\.insertion_mm'"
     ):
         load_parameters(bad)
+
+
+EIGHT = default_parameters_path().with_name("eight_muscles.toml")
+
+
+def test_any_number_and_names_of_muscles_in_file_order(params: ModelParameters):
+    """A file may define any muscles: their names and order are the file's, arrays follow them."""
+    raw = dict(params.raw)
+    src = raw["muscles"]
+    raw["muscles"] = {"cuff_b": src["SC"], "Deltoid": src["MD"], "z9": src["IS"]}
+    three = parameters_from_dict(raw)
+    assert three.muscle_names == ("cuff_b", "Deltoid", "z9")
+    assert three.n_muscles == 3
+    assert three.f_max_N == pytest.approx([600.0, 400.0, 600.0])
+    assert three.insertions_humerus_m.shape == (3, 3)
+    assert three.wrap_centres_humerus_m == pytest.approx(np.zeros((3, 3)))
+
+
+def test_sphere_centre_is_mapped_like_the_points(params: ModelParameters):
+    """wrap_centre_mm is read in Table 1 axes and mm, like the points: (X, Y, Z) -> (Y, Z, X) m."""
+    new = params.with_overrides({})
+    raw = dict(new.raw)
+    raw["muscles"] = {
+        **raw["muscles"],
+        "SS": {**raw["muscles"]["SS"], "wrap_centre_mm": [-1, -2, 3]},
+    }
+    off = parameters_from_dict(raw)
+    assert off.wrap_centres_humerus_m[off.muscle_names.index("SS")] == pytest.approx(
+        [-0.002, 0.003, -0.001]
+    )
+    raw["muscles"]["SS"]["wrap_centre_mm"] = [0, 0, 0]  # the joint centre, written out
+    assert not parameters_from_dict(raw).wrap_centres_humerus_m.any()
+
+
+def test_eight_muscle_example_loads_with_its_muscles():
+    """The eight-muscle example keeps Table 1's five muscles and adds ISP, TMIN and TMAJ."""
+    eight = load_parameters(EIGHT)
+    assert eight.muscle_names == ("MD", "AD", "PD", "SS", "SC", "ISP", "TMIN", "TMAJ")
+    default = load_parameters()
+    for name in MUSCLE_NAMES[:5]:
+        a, b = (
+            eight.muscles[eight.muscle_names.index(name)],
+            default.muscles[default.muscle_names.index(name)],
+        )
+        assert a == b
+    # the split keeps the paper's total PCSA of infraspinatus + teres minor
+    pcsa = dict(zip(eight.muscle_names, eight.pcsa_m2, strict=True))
+    assert pcsa["ISP"] + pcsa["TMIN"] == pytest.approx(default.pcsa_m2[MUSCLE_NAMES.index("IS")])
+
+
+def test_eight_muscle_example_differs_from_the_default_only_in_its_muscles():
+    """The eight-muscle example's sections other than [muscles] equal the default file's.
+
+    [model].name aside, so comparisons of the two isolate the muscle set: change both together.
+    """
+    eight, default = load_parameters(EIGHT).summary(), load_parameters().summary()
+    strip = {"model.name"}
+    same = {k: v for k, v in eight.items() if not k.startswith("muscles.") and k not in strip}
+    ref = {k: v for k, v in default.items() if not k.startswith("muscles.") and k not in strip}
+    assert same == ref
+
+
+def test_eight_muscle_example_states_the_provenance_of_every_value():
+    """Every numeric value of the example's [muscles] states its provenance.
+
+    "Table 1", "assumed" or "derived", on its line or in the comment block just above it.
+    """
+    lines = EIGHT.read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("[muscles."))
+    words = ("Table 1", "assumed", "derived")
+    checked = 0
+    for i in range(start, len(lines)):
+        line = lines[i]
+        if "=" not in line or line.lstrip().startswith("#") or "long_name" in line:
+            continue
+        j = i  # the comment block just above the line
+        while lines[j - 1].lstrip().startswith("#"):
+            j -= 1
+        above = " ".join(lines[j:i])
+        assert any(w in line.partition("#")[2] or w in above for w in words), line
+        checked += 1
+    assert checked == 8 * 4

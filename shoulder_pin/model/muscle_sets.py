@@ -57,5 +57,8 @@ def split_into_heads(
             head["long_name"] = f"{node.get('long_name', name)}, head {j} of {heads}"
             muscles[f"{name}_{j}" if heads > 1 else name] = head
     raw["muscles"] = muscles
-    raw["model"] = {**raw["model"], "name": f"{raw['model']['name']} (each muscle in {heads} heads)"}
+    raw["model"] = {
+        **raw["model"],
+        "name": f"{raw['model']['name']} (each muscle in {heads} heads)",
+    }
     return parameters_from_dict(raw, source=f"{params.source}, split into {heads} heads")

@@ -67,13 +67,19 @@ def load_distance_for(params: ModelParameters, target_bw_pct: float) -> float | 
 
 
 def moment_arm_crossings(params: ModelParameters) -> dict[str, float | None]:
-    """Elevation [deg] where AD and PD start elevating (W_theta < 0) in scapular-plane abduction."""
+    """Elevation [deg] where AD and PD start elevating (W_theta < 0) in scapular-plane abduction.
+
+    None where the muscle never elevates, or where the model has no muscle of that name.
+    """
     elev = np.arange(0.0, 180.0 + 1e-9, 0.5)
     q = np.zeros((elev.size, 3))
     q[:, 1] = -np.radians(elev)
     W = moment_arms(muscle_paths(params, q)).W[:, 1, :]
     out: dict[str, float | None] = {}
     for name in ("AD", "PD"):
+        if name not in params.muscle_names:
+            out[f"{name}_elevating_from_deg"] = None
+            continue
         col = W[:, params.muscle_names.index(name)]
         neg = np.flatnonzero(col < 0)
         out[f"{name}_elevating_from_deg"] = float(elev[neg[0]]) if neg.size else None
@@ -81,13 +87,18 @@ def moment_arm_crossings(params: ModelParameters) -> dict[str, float | None]:
 
 
 def literature_comparison(params: ModelParameters) -> list[dict[str, Any]]:
-    """Our elevation moment arms (abductor positive, mm) at the literature's glenohumeral angles."""
+    """Our elevation moment arms (abductor positive, mm) at the literature's glenohumeral angles.
+
+    Only for the model's muscles that the literature names (by name); the others have no row.
+    """
     bands = moment_arm_bands()
     k = params.scapular_ratio
     rows = []
     for name, ang, lo, hi in zip(
         bands["muscle"], bands["angle_deg"], bands["low_mm"], bands["high_mm"], strict=True
     ):
+        if name not in params.muscle_names:
+            continue
         elev = ang / (1.0 - k)
         q = np.array([[0.0, -math.radians(elev), 0.0]])
         w = -1e3 * moment_arms(muscle_paths(params, q)).W[0, 1, params.muscle_names.index(name)]

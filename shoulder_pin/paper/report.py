@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from shoulder_pin.model.muscle_parameters import MUSCLE_NAMES as PAPER_MUSCLES
 from shoulder_pin.paper.cases import MOVEMENTS
 from shoulder_pin.paper.stability import render_stability_section
 
@@ -33,8 +34,40 @@ def _figures_line(summary: dict[str, Any]) -> str:
     )
 
 
-def _verdict(passed: bool | None) -> str:
-    return "not evaluated" if passed is None else "yes" if passed else "**no**"
+def _verdict(check: dict[str, Any]) -> str:
+    """yes, **no**, n/a (the model lacks a muscle the statement names) or not evaluated."""
+    passed = check["passed"]
+    if passed is None:
+        return "n/a" if str(check["evidence"]).startswith("not applicable") else "not evaluated"
+    return "yes" if passed else "**no**"
+
+
+def _muscle_set_line(summary: dict[str, Any]) -> str:
+    names = summary.get("muscles", list(PAPER_MUSCLES))
+    line = f"Muscles ({len(names)}, in column order): {', '.join(names)}."
+    if tuple(names) != PAPER_MUSCLES:
+        line += (
+            f" Not the paper's six ({', '.join(PAPER_MUSCLES)}): its statements about muscles"
+            " this model lacks are marked n/a, and the paper's numbers are for its own muscles."
+        )
+    return line
+
+
+def _crossings_line(summary: dict[str, Any]) -> str:
+    names = summary.get("muscles", list(PAPER_MUSCLES))
+    crossings = summary["moment_arm_crossings"]
+    k = summary["parameters"]["rhythm.scapular_ratio"]
+    if "AD" not in names or "PD" not in names:
+        return (
+            "The paper's AD and PD sign changes (about 30 and 110 deg): not applicable, the model"
+            " has no muscle named AD or PD."
+        )
+    return (
+        f"AD becomes elevating from {_fmt(crossings['AD_elevating_from_deg'])}"
+        f" deg and PD from {_fmt(crossings['PD_elevating_from_deg'])} deg"
+        f" with k = {k:.3g} (paper: about 30 and 110 deg). The sensitivity"
+        " table shows the crossings for k = 1/2."
+    )
 
 
 def render_report(summary: dict[str, Any]) -> str:
@@ -42,13 +75,14 @@ def render_report(summary: dict[str, Any]) -> str:
     p = summary["parameters"]
     paper = summary["paper"]
     st = summary["static_45deg"]
-    crossings = summary["moment_arm_crossings"]
     lines = [
         "# Reproduction of section 3 of Terrier et al. (2010)",
         "",
         f"Made by `shoulder-pin reproduce` (shoulder_pin {summary['version']}) on"
         f" {summary['created']}, {p['n_frames']} frames per movement,"
         f" formulation `{p['formulation']}`. {_figures_line(summary)} Tables: `<movement>.csv`.",
+        "",
+        _muscle_set_line(summary),
         "",
         "## Headline numbers",
         "",
@@ -85,10 +119,7 @@ def render_report(summary: dict[str, Any]) -> str:
         "",
         "## Moment arms (section 3.1)",
         "",
-        f"AD becomes elevating from {_fmt(crossings['AD_elevating_from_deg'])}"
-        f" deg and PD from {_fmt(crossings['PD_elevating_from_deg'])} deg"
-        f" with k = {p['rhythm.scapular_ratio']:.3g} (paper: about 30 and 110 deg). The sensitivity"
-        " table shows the crossings for k = 1/2.",
+        _crossings_line(summary),
         "",
         "Elevation moment arms beside the cadaveric data (a band for SS, single curves for the"
         " others, IS left out by the source; abductor positive, mm; glenohumeral"
@@ -119,8 +150,8 @@ def render_report(summary: dict[str, Any]) -> str:
     ]
     for c, c2 in zip(summary["qualitative"], summary["qualitative_rhythm_one_half"], strict=True):
         lines.append(
-            f"| {c['section']} | {c['statement']} | {_verdict(c['passed'])} |"
-            f" {c['evidence']} | {_verdict(c2['passed'])} | {c2['evidence']} |"
+            f"| {c['section']} | {c['statement']} | {_verdict(c)} |"
+            f" {c['evidence']} | {_verdict(c2)} | {c2['evidence']} |"
         )
     lines += [
         "",

@@ -130,6 +130,7 @@ def _compute(
         "formulation": "body",
         "continuous_paths": True,
     }
+    summary["muscles"] = list(params.muscle_names)
     summary["moment_arm_crossings"] = moment_arm_crossings(params)
     summary["literature_moment_arms"] = literature_comparison(params)
     summary["qualitative"] = qualitative_checks(runs)

@@ -79,6 +79,7 @@ def muscle_styles(names: Sequence[str]) -> dict[str, dict[str, str]]:
         k += 1
     return styles
 
+
 _ROW_TITLES = {
     "phi": "plane of elevation (phi row)",
     "theta": "elevation (theta row; < 0 elevates)",

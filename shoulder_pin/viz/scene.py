@@ -8,7 +8,7 @@ Scene (a path tree under the meshcat root ``/meshcat``)::
       thorax_triad                  the fixed (thorax) frame: x red, y green, z blue, 50 mm
       scapula/plate, scapula/triad  the scapula, turned by Rx(k theta) (scapulohumeral rhythm)
       humerus/head, humerus/shaft   the URDF's visual geometry, turned by R = Ry Rx Ry (q)
-      humerus/spheres/r30mm, ...    the wrapping spheres (one per distinct radius), translucent
+      humerus/spheres/r30mm, ...    the wrapping spheres (one per distinct sphere), translucent
       muscles/<name>/path           the polyline of :meth:`MusclePaths.points` (a meshcat Line)
       muscles/<name>/tube           a 3 mm tube along the same polyline (a Line is 1 px wide)
       reaction/shaft, reaction/head the joint reaction R as an arrow from the joint centre
@@ -259,11 +259,14 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
             continue
         root["humerus"][name].set_object(meshcat_shape, material)
         root["humerus"][name].set_transform(M)
-    for r in sorted(set(np.round(params.wrap_radii_m, 6))):
-        root["humerus"]["spheres"][f"r{1e3 * r:g}mm"].set_object(
+    for label, (r, centre) in sphere_nodes(params).items():
+        node = root["humerus"]["spheres"][label]
+        node.set_object(
             mg.Sphere(r),
             mg.MeshLambertMaterial(color=SPHERE_COLOUR, opacity=SPHERE_OPACITY, depthWrite=False),
         )
+        if centre.any():
+            node.set_transform(homogeneous(translation=centre))
     root["reaction"]["shaft"].set_object(
         mg.Cylinder(1.0, 0.003), mg.MeshLambertMaterial(color=REACTION_COLOUR)
     )
@@ -278,6 +281,26 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
     root["infeasible"].set_property("visible", False)
     rest = muscle_paths_points_at_rest(params)
     frame_camera(vis, *framing(np.concatenate([rest, arm_extent_points(np.zeros(3))[0]])))
+
+
+def sphere_nodes(params: ModelParameters) -> dict[str, tuple[float, np.ndarray]]:
+    """The distinct wrapping spheres: node name -> (radius [m], centre in the humerus frame [m]).
+
+    Spheres on the joint centre are named by radius (``r30mm``); an off-centre one also by its
+    centre in the model frame, in mm (``r22mm_at_3_-2_0mm``). Muscles sharing a sphere share
+    its node.
+    """
+    nodes: dict[str, tuple[float, np.ndarray]] = {}
+    for r, c in zip(params.wrap_radii_m, params.wrap_centres_humerus_m, strict=True):
+        label = f"r{1e3 * round(float(r), 6):g}mm"
+        if c.any():
+            label += (
+                "_at_"
+                + "_".join(f"{1e3 * round(float(x), 6):g}" for x in c).replace(".", "p")
+                + "mm"
+            )
+        nodes.setdefault(label, (float(r), np.array(c, dtype=float)))
+    return nodes
 
 
 def muscle_paths_points_at_rest(params: ModelParameters) -> np.ndarray:
