@@ -102,11 +102,13 @@ def test_eight_muscle_sto_and_csv_columns_follow_the_file(eight, tmp_path, capsy
     """`simulate --sto` with the eight-muscle file writes one force column per muscle, in order."""
     argv = ["simulate", "slow-abduction-rotation", "--frames", "25", "--sto", "--out"]
     assert cli.main([*argv, str(tmp_path), "--params", str(EIGHT_FILE)]) == 0
-    header = _csv_header(tmp_path / "slow-abduction-rotation.csv")
+    header = _csv_header(tmp_path / "slow-abduction-rotation.results.csv")
     assert [c for c in header if c.startswith("F_") and c.endswith("_N")] == [
         f"F_{m}_N" for m in EIGHT
     ]
-    lines = (tmp_path / "slow-abduction-rotation.sto").read_text(encoding="utf-8").splitlines()
+    lines = (
+        (tmp_path / "slow-abduction-rotation.results.sto").read_text(encoding="utf-8").splitlines()
+    )
     sto_header = lines[lines.index("endheader") + 1].split("\t")
     assert [c for c in sto_header if c.startswith("F_") and c.endswith("_N")] == [
         f"F_{m}_N" for m in EIGHT
