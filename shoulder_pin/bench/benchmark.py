@@ -2,7 +2,9 @@
 
 :func:`run_benchmark` returns the report as lines of text (the CLI and
 ``benchmarks/bench_pipeline.py`` print them); its last line is
-``frames_per_s=<batched> ratio=<batched/naive>``.
+``frames_per_s=<batched> ratio=<batched/naive>``. The line before it,
+``muscle_count_ratio=<12-muscle / 6-muscle time>``, is the per-frame cost of the same movement
+with every muscle split in two heads (:mod:`shoulder_pin.bench.muscle_count`; target <= 3).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import tracemalloc
 
 import numpy as np
 
+from shoulder_pin.bench.muscle_count import muscle_count_lines
 from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.parameters import load_parameters
@@ -63,6 +66,7 @@ def run_benchmark(
     naive_frames: int | None = None,
     repeats: int = 3,
     solver: str = "auto",
+    muscle_count: bool = True,
 ) -> list[str]:
     """Time the pipelines on the slow abduction with conjunct rotation; return the report.
 
@@ -77,6 +81,8 @@ def run_benchmark(
         repeats: the batched pipeline's time is the best of this many runs.
         solver: the batched pipeline's recruitment solver
             (see ``shoulder_pin.solve.problem.SOLVERS``).
+        muscle_count: also time the movement with 12 muscles (each muscle in two heads) against
+            the six-muscle model (:func:`~shoulder_pin.bench.muscle_count.muscle_count_lines`).
     """
     params = load_parameters()
     arm = ArmModel(params)
@@ -134,8 +140,10 @@ def run_benchmark(
         f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
         *stability_lines(motion, params, arm, options, fps_b),
-        f"frames_per_s={fps_b:.0f} ratio={fps_b / fps_n:.1f}",
     ]
+    if muscle_count:
+        lines += muscle_count_lines(params, MOTION, n_frames, repeats, options)
+    lines.append(f"frames_per_s={fps_b:.0f} ratio={fps_b / fps_n:.1f}")
     return lines
 
 

@@ -13,6 +13,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--frames", type=int, default=20_000, help="frames (default: 20000)")
     p.add_argument("--naive-frames", type=int, default=None, help="frames for the naive loop")
     p.add_argument("--solver", default="auto", choices=("auto", "piqp"))
+    p.add_argument(
+        "--no-muscle-count",
+        action="store_true",
+        help="skip the line timing 12 muscles (two heads each) against the six",
+    )
     p.set_defaults(func=run)
 
 
@@ -22,6 +27,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.frames < 2:
         raise ShoulderPinError(f"--frames {args.frames}: must be >= 2")
-    for line in run_benchmark(args.frames, naive_frames=args.naive_frames, solver=args.solver):
+    for line in run_benchmark(
+        args.frames,
+        naive_frames=args.naive_frames,
+        solver=args.solver,
+        muscle_count=not args.no_muscle_count,
+    ):
         print(line)
     return 0
