@@ -28,7 +28,8 @@ MODES: dict[str, dict[str, Any]] = {
 """The variants compared, as overrides of the parameters in force (their half angles and weight)."""
 
 ROTATOR_CUFF: tuple[str, ...] = ("SS", "SC", "IS")
-"""The rotator cuff muscles of the model (the ones expected to rise with stability)."""
+"""The rotator cuff muscles of the paper's model (the ones expected to rise with stability); a
+model with another muscle set sums those of them it has, and says which."""
 
 
 def _mode_numbers(res: Results, off: Results) -> dict[str, Any]:
@@ -40,6 +41,7 @@ def _mode_numbers(res: Results, off: Results) -> dict[str, Any]:
         m: float(np.mean(res.F[both, i] - off.F[both, i])) if both.any() else None
         for i, m in enumerate(names)
     }
+    cuff = [m for m in ROTATOR_CUFF if m in mean_change]  # those of the model's muscle set
     s = res.summary()
     glen = res.glenoid
     return {
@@ -50,9 +52,10 @@ def _mode_numbers(res: Results, off: Results) -> dict[str, Any]:
         "n_unstable": s["n_unstable"],
         "peak_force_N": peak,
         "mean_force_change_N": mean_change,
+        "rotator_cuff_muscles": cuff,
         "rotator_cuff_mean_change_N": (
-            float(sum(mean_change[m] for m in ROTATOR_CUFF if mean_change[m] is not None))
-            if both.any()
+            float(sum(mean_change[m] for m in cuff if mean_change[m] is not None))
+            if both.any() and cuff
             else None
         ),
         "n_towards_glenoid": int(np.sum(glen.angle_rad < np.pi / 2)),
@@ -127,6 +130,9 @@ def render_stability_section(study: dict[str, Any]) -> list[str]:
             top = max(changes, key=lambda m: abs(changes[m])) if changes else None
             largest = "-" if mode == "off" or top is None else f"{top} {changes[top]:+.1f} N"
             cuff = "-" if mode == "off" else _f(r["rotator_cuff_mean_change_N"])
+            if mode != "off" and r["rotator_cuff_muscles"] != list(ROTATOR_CUFF):
+                summed = "+".join(r["rotator_cuff_muscles"]) or "none of " + "+".join(ROTATOR_CUFF)
+                cuff += f" ({summed})"
             lines.append(
                 f"| {name} | {mode} | {_f(r['max_R_bw_pct_solved'])} |"
                 f" {r['n_solved']} / {r['n_infeasible']} ({r['n_unstable']}) | {cuff} |"
