@@ -267,3 +267,91 @@ def test_reproduce_on_few_frames_or_weak_muscles_ends_in_results(tmp_path, capsy
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert all(c["passed"] in (True, False, None) for c in summary["qualitative"])
     assert "Traceback" not in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# 5. no option is silently ignored
+# --------------------------------------------------------------------------------------------
+
+RECORDING = str(ROOT / "shoulder_pin" / "data" / "example_recorded_abduction.mot")
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["simulate", "slow-abduction", "--smoothing", "none"], "--smoothing applies to motion"),
+        (["simulate", "slow-abduction", "--window-s", "0.1"], "--window-s applies to motion"),
+        (["simulate", "slow-abduction", "--polyorder", "4"], "--polyorder applies to motion"),
+        (["simulate", "fast-abduction", "--plane-offset-deg", "30"], "--plane-offset-deg applies"),
+        (["simulate", RECORDING, "--frames", "30"], "--frames applies to the built-in movements"),
+        (["reproduce", "--set", "load.mass_kg=2"], "reproduce sets the load itself"),
+    ],
+)
+def test_an_option_that_does_not_apply_is_an_error(tmp_path, capsys, argv, fragment) -> None:
+    """An option that would have no effect exits 2 naming it (and nothing is written)."""
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["view", "slow-abduction", "--port", "99999"], "--port: 99999: must be an integer in"),
+        (["view", "slow-abduction", "--host", "no-such-host.invalid"], "neither an IP address"),
+        (["view", "slow-abduction", "--fps", "0"], "--fps: 0: must be"),
+        (["view", "slow-abduction", "--speed", "nan"], "--speed: nan: must be"),
+        (["bench", "--naive-frames", "-3"], "--naive-frames: -3: must be an integer >= 1"),
+        (["bench", "--frames", "1"], "--frames: 1: must be an integer >= 2"),
+        (
+            ["simulate", "x.mot", "--polyorder", "30"],
+            "--polyorder: 30: must be an integer in [2, 6]",
+        ),
+    ],
+)
+def test_an_impossible_value_is_refused_before_any_work(capsys, argv, fragment) -> None:
+    """Values the command cannot honour (a port above 65535, -3 frames): usage error, exit 2."""
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert fragment in capsys.readouterr().err
+
+
+def test_debug_and_verbose_also_work_after_the_subcommand(tmp_path, capsys) -> None:
+    """`simulate ... --debug -v` is accepted as `--debug -v simulate ...` is."""
+    argv = ["simulate", "slow-abduction", "--frames", "10", "--out", str(tmp_path)]
+    assert main([*argv, "--debug", "-v"]) == 0
+    with pytest.raises(Exception, match="unknown movement"):
+        main(["simulate", "no-such-movement", "--debug"])
+
+
+def test_view_reads_a_recording_with_the_options_its_errors_recommend(tmp_path, capsys) -> None:
+    """`view trial.csv` asks for --degrees; `view trial.csv --degrees --html F` then works."""
+    if not os.environ.get("CI"):
+        pytest.importorskip("meshcat")
+    trial = tmp_path / "trial.csv"
+    t = np.linspace(0.0, 2.0, 101)
+    trial.write_text("time,shoulder_elv\n" + "".join(f"{a},{60 * a}\n" for a in t))
+    code = main(["view", str(trial), "--html", str(tmp_path / "v.html")])
+    assert code == 2 and "--degrees" in capsys.readouterr().err
+    assert main(["view", str(trial), "--degrees", "--html", str(tmp_path / "v.html")]) == 0
+
+
+def test_a_single_elevation_is_not_written_as_a_range() -> None:
+    """Infeasible frames all at one elevation read 'elevation 150 deg', not '150-150 deg'."""
+    from shoulder_pin.cli.messages import report_infeasible
+
+    summary = {
+        "n_infeasible": 1,
+        "n_failed": 0,
+        "n_frames": 3,
+        "infeasible_elevation_range_deg": [150.0, 150.2],
+        "infeasible_frames": [[2, 2]],
+        "max_residual_Nm": 0.7,
+    }
+    with pytest.MonkeyPatch.context() as mp:
+        lines: list[str] = []
+        mp.setattr("shoulder_pin.cli.messages.warn", lines.append)
+        report_infeasible(summary, "m", strict=False)
+    assert "elevation 150 deg)" in lines[0] and "150-150" not in lines[0]

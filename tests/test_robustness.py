@@ -669,7 +669,7 @@ CLI_USAGE_ERRORS = [
     ),
     pytest.param(
         ["simulate", "x.mot", "--polyorder", "1"],
-        "--polyorder: 1: must be an integer >= 2",
+        "--polyorder: 1: must be an integer in [2, 6]",
         id="polyorder-1",
     ),
     pytest.param(

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import argparse
 
-from shoulder_pin.errors import ShoulderPinError
+from shoulder_pin.cli.options import int_at_least
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``bench`` subcommand."""
     p = sub.add_parser("bench", help="benchmark the batched pipeline against the per-frame loop")
-    p.add_argument("--frames", type=int, default=20_000, help="frames (default: 20000)")
-    p.add_argument("--naive-frames", type=int, default=None, help="frames for the naive loop")
+    p.add_argument("--frames", type=int_at_least(2), default=20_000, help="frames (default: 20000)")
+    p.add_argument(
+        "--naive-frames",
+        type=int_at_least(1),
+        default=None,
+        help="frames for the naive loop (default: all)",
+    )
     p.add_argument("--solver", default="auto", choices=("auto", "piqp"))
     p.add_argument(
         "--no-muscle-count",
@@ -25,8 +30,6 @@ def run(args: argparse.Namespace) -> int:
     """Time the batched pipeline against the per-frame reference; print the report."""
     from shoulder_pin.bench.benchmark import run_benchmark
 
-    if args.frames < 2:
-        raise ShoulderPinError(f"--frames {args.frames}: must be >= 2")
     for line in run_benchmark(
         args.frames,
         naive_frames=args.naive_frames,

@@ -8,10 +8,15 @@ which the command line prints as one line with exit code 2).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import ipaddress
 import math
+import socket
+import threading
 from pathlib import Path
 
 from shoulder_pin.errors import MotionError, ParameterError
+from shoulder_pin.io.motion_files import MAX_POLYORDER
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters, load_parameters, parse_override
 from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
@@ -20,19 +25,48 @@ MOTION_CHOICES = ", ".join(BUILTIN_MOTIONS) + ","
 """The built-in movements, for the help texts."""
 
 
-def int_at_least(lo: int):
-    """An argparse type: an integer >= lo (argparse names the flag in its error)."""
+def int_at_least(lo: int, hi: int | None = None):
+    """An argparse type: an integer >= lo (and <= hi); argparse names the flag in its error."""
 
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if hi is not None and not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value}: must be an integer in [{lo}, {hi}]")
         if value < lo:
             raise argparse.ArgumentTypeError(f"{value}: must be an integer >= {lo}")
         return value
 
     return parse
+
+
+HOST_LOOKUP_TIMEOUT_S = 3.0
+"""How long ``--host`` may take to resolve before it is refused [s]."""
+
+
+def host_address(text: str) -> str:
+    """An argparse type: an IP address, or a host name that resolves (within a few seconds)."""
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        pass
+    found: list[str] = []
+
+    def lookup() -> None:
+        with contextlib.suppress(OSError, UnicodeError):
+            found.extend(str(a[4][0]) for a in socket.getaddrinfo(text, None, socket.AF_INET))
+
+    worker = threading.Thread(target=lookup, daemon=True)
+    worker.start()
+    worker.join(HOST_LOOKUP_TIMEOUT_S)
+    if not found:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is neither an IP address nor a host name that resolves"
+            " (default 127.0.0.1: this machine only; 0.0.0.0: every interface)"
+        )
+    return text
 
 
 def finite_float(lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False):
@@ -71,56 +105,131 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
 
 
+def add_frames_option(p: argparse.ArgumentParser, default: int) -> None:
+    """Add ``--frames`` (built-in movements only; a recording has its own frames)."""
+    p.add_argument(
+        "--frames",
+        type=int_at_least(2),
+        default=None,
+        help=f"frames of a built-in movement (default: {default}; not for recordings)",
+    )
+    p.set_defaults(builtin_frames=default)
+
+
+def add_motion_file_options(p: argparse.ArgumentParser) -> None:
+    """Add the options that read a recorded motion file (refused with a built-in movement)."""
+    g = p.add_argument_group("motion files")
+    g.add_argument(
+        "--columns",
+        default=None,
+        metavar="PLANE,ELEVATION,ROTATION",
+        help="angle column names (default: elv_angle,shoulder_elv,shoulder_rot; '-' = absent)",
+    )
+    units = g.add_mutually_exclusive_group()
+    units.add_argument("--degrees", action="store_true", help="CSV angles are in degrees")
+    units.add_argument("--radians", action="store_true", help="CSV angles are in radians")
+    g.add_argument(
+        "--smoothing",
+        choices=("savgol", "spline", "none"),
+        default=None,
+        help="smoothing and differentiation (default: savgol)",
+    )
+    g.add_argument(
+        "--window-s",
+        type=finite_float(0.0, lo_open=True),
+        default=None,
+        help="Savitzky-Golay window [s] (default: 0.25)",
+    )
+    g.add_argument(
+        "--polyorder",
+        type=int_at_least(2, MAX_POLYORDER),
+        default=None,
+        help=f"Savitzky-Golay polynomial order, 2 to {MAX_POLYORDER} (default: 3)",
+    )
+    g.add_argument(
+        "--plane-offset-deg",
+        type=finite_float(),
+        default=None,
+        help="subtracted from elv_angle to give phi [deg] (default: 0; 30: coronal-plane angles)",
+    )
+    g.add_argument(
+        "--allow-implausible",
+        action="store_true",
+        help="go on with a recording that fails the plausibility checks (see the README)",
+    )
+
+
+_FILE_OPTIONS = (
+    ("--columns", "columns"),
+    ("--degrees", "degrees"),
+    ("--radians", "radians"),
+    ("--smoothing", "smoothing"),
+    ("--window-s", "window_s"),
+    ("--polyorder", "polyorder"),
+    ("--plane-offset-deg", "plane_offset_deg"),
+)
+
+
+def _given(args: argparse.Namespace | None, options) -> list[str]:
+    return [
+        flag
+        for flag, attr in options
+        if args is not None and getattr(args, attr, None) not in (None, False)
+    ]
+
+
 def parameters(args: argparse.Namespace) -> ModelParameters:
     """The parameters of ``--params`` (or the packaged file) with the ``--set`` overrides."""
     overrides = dict(parse_override(text) for text in args.set or [])
     return load_parameters(args.params, overrides)
 
 
-def resolve_motion(text: str, n_frames: int, args: argparse.Namespace | None = None) -> Motion:
-    """A built-in movement by name, or a recorded motion file (.mot, .sto, .csv) by path."""
+def resolve_motion(text: str, args: argparse.Namespace | None = None) -> Motion:
+    """A built-in movement by name, or a recorded motion file (.mot, .sto, .csv) by path.
+
+    Options that do not apply are refused, never ignored: the motion-file options with a
+    built-in movement, ``--frames`` with a recording.
+    """
     if text in BUILTIN_MOTIONS:
-        given = [
-            flag
-            for flag, attr in (
-                ("--columns", "columns"),
-                ("--degrees", "degrees"),
-                ("--radians", "radians"),
-            )
-            if args is not None and getattr(args, attr, None)
-        ]
+        given = _given(args, _FILE_OPTIONS)
         if given:
             raise MotionError(
                 f"{', '.join(given)} applies to motion files, not to the built-in movement {text!r}"
             )
-        return builtin_motion(text, n_frames)
+        frames = getattr(args, "frames", None) or getattr(args, "builtin_frames", 200)
+        return builtin_motion(text, frames)
     path = Path(text)
     if path.suffix.lower() in (".mot", ".sto", ".csv") or path.exists():
         from shoulder_pin.io.motion_files import SmoothingOptions, read_motion_file
 
-        columns = degrees = None
-        smoothing = None
-        plane_offset = 0.0
-        if args is not None:
-            if getattr(args, "columns", None):
-                columns = tuple(c.strip() for c in args.columns.split(","))
-                if len(columns) != 3:
-                    raise MotionError(
-                        f"--columns {args.columns!r}: give three names PLANE,ELEVATION,ROTATION"
-                        " ('-' for a missing one)"
-                    )
-            degrees = True if getattr(args, "degrees", False) else None
-            degrees = False if getattr(args, "radians", False) else degrees
-            smoothing = SmoothingOptions(
-                method=args.smoothing, window_s=args.window_s, polyorder=args.polyorder
+        if getattr(args, "frames", None) is not None:
+            raise MotionError(
+                f"--frames applies to the built-in movements; the recording {text} has its own"
+                " frames (resampling: see --smoothing)"
             )
-            plane_offset = args.plane_offset_deg
+        columns = None
+        if getattr(args, "columns", None):
+            columns = tuple(c.strip() for c in args.columns.split(","))
+            if len(columns) != 3:
+                raise MotionError(
+                    f"--columns {args.columns!r}: give three names PLANE,ELEVATION,ROTATION"
+                    " ('-' for a missing one)"
+                )
+        degrees = True if getattr(args, "degrees", False) else None
+        degrees = False if getattr(args, "radians", False) else degrees
+        chosen = {
+            key: getattr(args, key)
+            for key in ("window_s", "polyorder")
+            if getattr(args, key, None) is not None
+        }
+        if getattr(args, "smoothing", None) is not None:
+            chosen["method"] = args.smoothing
         return read_motion_file(
             path,
             columns=columns,
             degrees=degrees,
-            smoothing=smoothing,
-            plane_offset_deg=plane_offset,
+            smoothing=SmoothingOptions(**chosen),
+            plane_offset_deg=getattr(args, "plane_offset_deg", None) or 0.0,
         )
     raise MotionError(
         f"unknown movement {text!r}: choose one of {', '.join(BUILTIN_MOTIONS)} or give a motion"

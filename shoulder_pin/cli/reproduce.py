@@ -8,6 +8,7 @@ from pathlib import Path
 
 from shoulder_pin.cli.messages import report_infeasible
 from shoulder_pin.cli.options import add_common, int_at_least, parameters
+from shoulder_pin.errors import ParameterError
 
 _MOVEMENTS = ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction")
 
@@ -37,6 +38,12 @@ def run(args: argparse.Namespace) -> int:
     """Run section 3 of the paper: tables, summary.json, report.md and figures in DIR."""
     from shoulder_pin.paper.reproduction import reproduce
 
+    for text in args.set or []:
+        if text.partition("=")[0].strip() == "load.mass_kg":
+            raise ParameterError(
+                f"--set {text}: reproduce sets the load itself (none for the movements, 0 and 2 kg"
+                " in the 45 deg cases, as the paper); for another load use simulate --load-kg"
+            )
     params = parameters(args)
     figures = importlib.util.find_spec("matplotlib") is not None
     if not figures:

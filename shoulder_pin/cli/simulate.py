@@ -10,6 +10,8 @@ from shoulder_pin.cli.options import (
     MOTION_CHOICES,
     add_arm_options,
     add_common,
+    add_frames_option,
+    add_motion_file_options,
     arm_inputs,
     finite_float,
     int_at_least,
@@ -30,9 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file",
     )
     p.add_argument("--out", default=".", help="output directory (default: .)")
-    p.add_argument(
-        "--frames", type=int_at_least(2), default=400, help="frames of a built-in movement"
-    )
+    add_frames_option(p, 400)
     p.add_argument("--load-kg", type=finite_float(0.0), default=None, help="mass in the hand [kg]")
     p.add_argument(
         "--load-distance",
@@ -62,37 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="frames analyzed and written at a time (default: 10000; memory grows with N)",
     )
     p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
-    g = p.add_argument_group("motion files")
-    g.add_argument(
-        "--columns",
-        default=None,
-        metavar="PLANE,ELEVATION,ROTATION",
-        help="angle column names (default: elv_angle,shoulder_elv,shoulder_rot; '-' = absent)",
-    )
-    units = g.add_mutually_exclusive_group()
-    units.add_argument("--degrees", action="store_true", help="CSV angles are in degrees")
-    units.add_argument("--radians", action="store_true", help="CSV angles are in radians")
-    g.add_argument(
-        "--smoothing",
-        choices=("savgol", "spline", "none"),
-        default="savgol",
-        help="smoothing and differentiation (default: savgol)",
-    )
-    g.add_argument(
-        "--window-s",
-        type=finite_float(0.0, lo_open=True),
-        default=0.25,
-        help="Savitzky-Golay window [s]",
-    )
-    g.add_argument(
-        "--polyorder", type=int_at_least(2), default=3, help="Savitzky-Golay polynomial order"
-    )
-    g.add_argument(
-        "--plane-offset-deg",
-        type=finite_float(),
-        default=0.0,
-        help="subtracted from elv_angle to give phi [deg] (30: coronal-plane angles)",
-    )
+    add_motion_file_options(p)
     add_arm_options(p)
     add_common(p)
     p.set_defaults(func=run)
@@ -115,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     from shoulder_pin.solve.recruitment import RecruitmentOptions
 
     params = with_load(parameters(args), args)
-    motion, loads = arm_inputs(resolve_motion(args.motion, args.frames, args), params, args)
+    motion, loads = arm_inputs(resolve_motion(args.motion, args), params, args)
     notes = arm_notes(motion, params, loads)
     names = output_names(motion.name, sto=args.sto)
     inputs = [args.params, args.loads, *([args.motion] if Path(args.motion).exists() else [])]

@@ -8,6 +8,11 @@ from pathlib import Path
 from shoulder_pin.cli.options import (
     MOTION_CHOICES,
     add_common,
+    add_frames_option,
+    add_motion_file_options,
+    finite_float,
+    host_address,
+    int_at_least,
     parameters,
     resolve_motion,
     with_load,
@@ -24,21 +29,36 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "motion",
         metavar="MOTION",
-        help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file (default reading options)",
+        help=f"{MOTION_CHOICES} or a .mot/.sto/.csv file",
     )
     p.add_argument("--html", default=None, metavar="FILE", help="write a static page and exit")
     p.add_argument(
         "--host",
+        type=host_address,
         default="127.0.0.1",
         help="address the live viewer listens on (default: 127.0.0.1, this machine only)",
     )
-    p.add_argument("--port", type=int, default=None, help="web port (default: first free >= 7000)")
-    p.add_argument("--speed", type=float, default=1.0, help="replay speed (default: 1, real time)")
-    p.add_argument("--frames", type=int, default=100, help="frames of a built-in movement")
     p.add_argument(
-        "--fps", type=float, default=30.0, help="animation keyframes per second (--html)"
+        "--port",
+        type=int_at_least(1, 65535),
+        default=None,
+        help="web port (default: first free >= 7000)",
     )
-    p.add_argument("--load-kg", type=float, default=None, help="mass in the hand [kg]")
+    p.add_argument(
+        "--speed",
+        type=finite_float(0.0, lo_open=True),
+        default=1.0,
+        help="replay speed (default: 1, real time)",
+    )
+    add_frames_option(p, 100)
+    p.add_argument(
+        "--fps",
+        type=finite_float(0.0, 1000.0, lo_open=True),
+        default=30.0,
+        help="animation keyframes per second (--html)",
+    )
+    p.add_argument("--load-kg", type=finite_float(0.0), default=None, help="mass in the hand [kg]")
+    add_motion_file_options(p)
     add_common(p)
     p.set_defaults(func=run)
 
@@ -53,19 +73,13 @@ def run(args: argparse.Namespace) -> int:
         ) from exc
     from shoulder_pin.pipeline import analyze
 
-    if args.frames < 2:
-        raise ShoulderPinError(f"--frames {args.frames}: must be at least 2")
-    if not args.speed > 0:
-        raise ShoulderPinError(f"--speed {args.speed:g}: must be > 0")
-    if not args.fps > 0:
-        raise ShoulderPinError(f"--fps {args.fps:g}: must be > 0")
     out = Path(args.html) if args.html is not None else None
     if out is not None and out.exists() and not args.force:  # fail before the analysis
         raise OutputExistsError(
             f"{out}: the output file exists already; use --force to overwrite it"
         )
     params = with_load(parameters(args), args)
-    results = analyze(resolve_motion(args.motion, args.frames), params)
+    results = analyze(resolve_motion(args.motion, args), params)
     if out is not None:
         with ShoulderViewer(params, open_server=False) as viewer:
             viewer.animation(results, fps=args.fps)

@@ -113,6 +113,9 @@ NO_COLUMN = "-"
 SCAPULAR_PLANE_ELV_ANGLE_DEG = 30.0
 """Approximate ``elv_angle`` of the scapular plane [deg] (subject-specific; not a default)."""
 
+MAX_POLYORDER = 6
+"""Highest Savitzky-Golay polynomial order accepted (higher orders follow the noise)."""
+
 UNIFORM_RTOL = 1e-3
 """Time steps within this relative spread of their mean count as uniform (no resampling)."""
 
@@ -135,7 +138,8 @@ class SmoothingOptions:
         method: ``"savgol"`` (Savitzky-Golay), ``"spline"`` (smoothing spline) or ``"none"``
             (central differences, no smoothing).
         window_s: Savitzky-Golay window [s]; rounded to an odd number of frames.
-        polyorder: Savitzky-Golay polynomial order (>= 2, so that qdd is not identically 0).
+        polyorder: Savitzky-Golay polynomial order, 2 (so that qdd is not identically 0) to
+            :data:`MAX_POLYORDER`.
         lam: smoothing-spline weight of the curvature penalty, SciPy's ``lam`` [s^3]; None
             chooses it by generalized cross-validation.
         dt_s: resample onto this uniform step [s]; None keeps a uniform input as is and resamples
@@ -155,8 +159,10 @@ class SmoothingOptions:
             )
         if not (math.isfinite(self.window_s) and self.window_s > 0):
             raise MotionError(f"window_s = {self.window_s!r}: must be > 0 [s]")
-        if int(self.polyorder) != self.polyorder or self.polyorder < 2:
-            raise MotionError(f"polyorder = {self.polyorder!r}: must be an integer >= 2")
+        if int(self.polyorder) != self.polyorder or not 2 <= self.polyorder <= MAX_POLYORDER:
+            raise MotionError(
+                f"polyorder = {self.polyorder!r}: must be an integer in [2, {MAX_POLYORDER}]"
+            )
         if self.lam is not None and not (math.isfinite(self.lam) and self.lam >= 0):
             raise MotionError(f"lam = {self.lam!r}: must be >= 0 or None (GCV)")
         if self.dt_s is not None and not (math.isfinite(self.dt_s) and self.dt_s > 0):
