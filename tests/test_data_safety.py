@@ -355,3 +355,114 @@ def test_a_single_elevation_is_not_written_as_a_range() -> None:
         mp.setattr("shoulder_pin.cli.messages.warn", lines.append)
         report_infeasible(summary, "m", strict=False)
     assert "elevation 150 deg)" in lines[0] and "150-150" not in lines[0]
+
+
+# --------------------------------------------------------------------------------------------
+# 4. implausible recordings and parameters are named
+# --------------------------------------------------------------------------------------------
+
+
+def _mot(path: Path, t: np.ndarray, elevation: np.ndarray, *, degrees: bool = True) -> Path:
+    rows = "".join(f"{float(a)!r}\t{float(b)!r}\n" for a, b in zip(t, elevation, strict=True))
+    path.write_text(
+        f"trial\nversion=1\nnRows={t.size}\nnColumns=2\ninDegrees={'yes' if degrees else 'no'}\n"
+        f"endheader\ntime\tshoulder_elv\n{rows}"
+    )
+    return path
+
+
+def _abduction(t: np.ndarray) -> np.ndarray:
+    """A smooth rise to 120 deg over the trial (a plausible recording) [deg]."""
+    s = (t - t[0]) / (t[-1] - t[0])
+    return 120.0 * (3 * s**2 - 2 * s**3)
+
+
+def _simulate(tmp_path: Path, trial: Path, *extra: str) -> tuple[int, str, dict]:
+    out = tmp_path / "out"
+    code = main(["simulate", str(trial), "--out", str(out), *extra])
+    results = out / f"{trial.stem}.results.csv"
+    meta = read_table_csv(results)[1] if results.exists() else {}
+    return code, "", meta
+
+
+def test_a_gap_filled_by_interpolation_is_named(tmp_path, capsys) -> None:
+    """A recording with 1 s missing: it runs, and stderr and the metadata name the gap."""
+    t = np.arange(0.0, 3.0, 0.01)
+    t = t[(t < 1.0) | (t > 2.0)]
+    trial = _mot(tmp_path / "gap.mot", t, _abduction(t))
+    code, _, meta = _simulate(tmp_path, trial)
+    err = capsys.readouterr().err
+    assert code == 0
+    assert f"gap.mot: 1 gap(s) in the time column, the longest {np.diff(t).max():.3g} s" in err
+    assert any("gap(s)" in w for w in meta["warnings"])
+
+
+def test_time_in_milliseconds_is_named(tmp_path, capsys) -> None:
+    """Time written in milliseconds (a 2500 s 'trial' at 0.1 Hz): a warning says so."""
+    t = np.arange(0.0, 2500.0, 10.0)
+    trial = _mot(tmp_path / "ms.mot", t, _abduction(t))
+    code, _, meta = _simulate(tmp_path, trial)
+    err = capsys.readouterr().err
+    assert code == 0 and "is the time in milliseconds?" in err
+    assert any("milliseconds" in w for w in meta["warnings"])
+
+
+def test_degrees_declared_as_radians_are_refused(tmp_path, capsys) -> None:
+    """Degrees below 2 pi in a file that says radians (elevation up to 298 deg): exit 2.
+
+    The message names the file's motion, the elevation and the override; with
+    --allow-implausible the run goes on and the finding becomes a warning in the metadata.
+    """
+    t = np.arange(0.0, 2.0, 0.01)
+    trial = _mot(tmp_path / "rad.mot", t, 5.2 * _abduction(t) / 120.0, degrees=False)
+    code, _, _ = _simulate(tmp_path, trial)
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "implausible motion: rad.mot: elevation 298 deg" in err
+    assert "--allow-implausible" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+    code, _, meta = _simulate(tmp_path, trial, "--allow-implausible")
+    assert code == 0 and any("elevation 298 deg" in w for w in meta["warnings"])
+
+
+def test_an_angle_speed_no_arm_reaches_is_refused(tmp_path, capsys) -> None:
+    """Elevation swinging 0-150 deg twenty times a second (about 9000 deg/s): exit 2, named."""
+    t = np.arange(0.0, 1.0, 0.001)
+    trial = _mot(tmp_path / "fast.mot", t, 75.0 - 75.0 * np.cos(2 * np.pi * 20 * t))
+    code, _, _ = _simulate(tmp_path, trial, "--smoothing", "none")
+    err = capsys.readouterr().err
+    assert code == 2 and "elevation (theta) speed" in err and "beyond any arm" in err
+
+
+def test_a_single_frame_glitch_is_named(tmp_path, capsys) -> None:
+    """One frame jumping 90 deg and back: a warning naming the time of the spike."""
+    t = np.arange(0.0, 3.0, 0.01)
+    elevation = _abduction(t)
+    elevation[150] += 90.0
+    trial = _mot(tmp_path / "glitch.mot", t, elevation)
+    code, _, meta = _simulate(tmp_path, trial, "--allow-implausible")
+    err = capsys.readouterr().err
+    assert code == 0
+    assert "glitch.mot: 1 single-frame spike(s) in the elevation, the largest" in err
+    assert "at t = 1.5 s (data row 151)" in err
+    assert any("spike" in w for w in meta["warnings"])
+
+
+def test_a_clean_recording_has_no_warning(tmp_path, capsys) -> None:
+    """The shipped example recording passes every plausibility check (no false alarm)."""
+    code, _, meta = _simulate(tmp_path, Path(RECORDING))
+    assert code == 0 and meta["warnings"] == []
+    for line in capsys.readouterr().err.splitlines():  # only the infeasible-frames report
+        assert "frames infeasible" in line, line
+
+
+def test_a_body_weight_typed_in_kg_is_named(tmp_path, capsys) -> None:
+    """`--set body.weight_N=75` (kg typed as N): warnings naming the key and the arm's share."""
+    argv = ["simulate", "slow-abduction", "--frames", "10", "--set", "body.weight_N=75"]
+    code = main([*argv, "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert "body.weight_N = 75 N is outside the adult range" in err and "a mass in kg?" in err
+    assert "is 50.0 % of the body weight" in err
+    _, meta = read_table_csv(tmp_path / "slow-abduction.results.csv")
+    assert len(meta["warnings"]) == 2

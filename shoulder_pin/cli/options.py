@@ -320,3 +320,27 @@ def arm_inputs(
             )
         loads.append(ExternalLoad(force_N=force, name="--hand-force"))
     return motion, loads
+
+
+def plausibility_warnings(
+    motion: Motion | None, params: ModelParameters, args: argparse.Namespace
+) -> list[str]:
+    """Refuse an implausible motion (unless ``--allow-implausible``); the warnings to report.
+
+    Returns:
+        The recording's warnings (gaps, milliseconds, spikes), the parameters' (anthropometric
+        ranges) and, with ``--allow-implausible``, the refusals overridden: for stderr and the
+        results' metadata.
+
+    Raises:
+        MotionError: the motion fails a refusal check (the message names each and the override).
+    """
+    from shoulder_pin.model.plausibility import motion_refusals, parameter_warnings
+
+    refusals = motion_refusals(motion) if motion is not None else []
+    if refusals and not getattr(args, "allow_implausible", False):
+        raise MotionError(
+            "implausible motion: " + "; ".join(refusals) + " (--allow-implausible to go on)"
+        )
+    recorded = list(motion.metadata.get("warnings", [])) if motion is not None else []
+    return [*refusals, *recorded, *parameter_warnings(params)]

@@ -6,8 +6,8 @@ import argparse
 import importlib.util
 from pathlib import Path
 
-from shoulder_pin.cli.messages import report_infeasible
-from shoulder_pin.cli.options import add_common, int_at_least, parameters
+from shoulder_pin.cli.messages import report_infeasible, warn
+from shoulder_pin.cli.options import add_common, int_at_least, parameters, plausibility_warnings
 from shoulder_pin.errors import ParameterError
 
 _MOVEMENTS = ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction")
@@ -45,6 +45,8 @@ def run(args: argparse.Namespace) -> int:
                 " in the 45 deg cases, as the paper); for another load use simulate --load-kg"
             )
     params = parameters(args)
+    for text in plausibility_warnings(None, params, args):
+        warn(text)
     figures = importlib.util.find_spec("matplotlib") is not None
     if not figures:
         print("matplotlib is not installed: no figures (pip install 'shoulder-pin[plots]')")

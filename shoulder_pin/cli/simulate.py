@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from shoulder_pin.cli.messages import progress_bar, report_infeasible
+from shoulder_pin.cli.messages import progress_bar, report_infeasible, warn
 from shoulder_pin.cli.options import (
     MOTION_CHOICES,
     add_arm_options,
@@ -16,6 +16,7 @@ from shoulder_pin.cli.options import (
     finite_float,
     int_at_least,
     parameters,
+    plausibility_warnings,
     resolve_motion,
     with_load,
 )
@@ -87,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
     params = with_load(parameters(args), args)
     motion, loads = arm_inputs(resolve_motion(args.motion, args), params, args)
     notes = arm_notes(motion, params, loads)
+    warnings = plausibility_warnings(motion, params, args)
+    for text in warnings:
+        warn(text)
+    metadata = {**run_metadata(motion, params, args.formulation, notes), "warnings": warnings}
     names = output_names(motion.name, sto=args.sto)
     inputs = [args.params, args.loads, *([args.motion] if Path(args.motion).exists() else [])]
     with OutputSet(args.out, names, force=args.force, inputs=inputs) as outputs:
@@ -99,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
                 sto_path=outputs.path(names[1]) if args.sto else None,
                 chunk_frames=args.chunk_frames,
                 force=True,  # the staging directory is fresh; OutputSet checked the targets
-                metadata=run_metadata(motion, params, args.formulation, notes),
+                metadata=metadata,
                 progress=progress,
                 formulation=args.formulation,
                 loads=loads,

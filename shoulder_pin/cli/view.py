@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from shoulder_pin.cli.messages import warn
 from shoulder_pin.cli.options import (
     MOTION_CHOICES,
     add_common,
@@ -14,6 +15,7 @@ from shoulder_pin.cli.options import (
     host_address,
     int_at_least,
     parameters,
+    plausibility_warnings,
     resolve_motion,
     with_load,
 )
@@ -79,7 +81,10 @@ def run(args: argparse.Namespace) -> int:
             f"{out}: the output file exists already; use --force to overwrite it"
         )
     params = with_load(parameters(args), args)
-    results = analyze(resolve_motion(args.motion, args), params)
+    motion = resolve_motion(args.motion, args)
+    for text in plausibility_warnings(motion, params, args):
+        warn(text)
+    results = analyze(motion, params)
     if out is not None:
         with ShoulderViewer(params, open_server=False) as viewer:
             viewer.animation(results, fps=args.fps)

@@ -94,6 +94,7 @@ from scipy.signal import savgol_filter
 
 from shoulder_pin.errors import MotionError, MotionFileError
 from shoulder_pin.io.csv_table import parse_csv_text
+from shoulder_pin.io.recording_checks import recording_warnings
 from shoulder_pin.io.storage import parse_sto_text, write_sto
 from shoulder_pin.io.text_table import TextTable
 from shoulder_pin.model.motion import MAX_ABS_ANGLE_RAD, Motion
@@ -492,6 +493,11 @@ def read_motion_file(
     ]
     _check_range(table, elbow_labels, elbow_values, in_degrees)
 
+    warnings = recording_warnings(
+        p, t, np.column_stack(values) * (1.0 if in_degrees else 180 / math.pi)
+    )
+    for text in warnings:
+        logger.info("%s", text)
     scale = math.pi / 180.0 if in_degrees else 1.0
     plane, elevation, rotation = (v * scale for v in values)
     if convention == "mobl":
@@ -544,6 +550,7 @@ def read_motion_file(
         "resampling": resampling,
         "smoothing": options.describe(dt),
         "source_header": {k: v for k, v in table.header.items() if k != "comments"},
+        "warnings": warnings,
         "elbow": (
             f"columns {', '.join(lab or '- (0)' for lab in elbow_labels)}"
             if any(elbow_labels)

@@ -25,6 +25,7 @@ from shoulder_pin.io.output_set import OutputSet
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
+from shoulder_pin.model.plausibility import parameter_warnings
 from shoulder_pin.paper.cases import (
     MOVEMENTS,
     literature_comparison,
@@ -147,6 +148,7 @@ def _compute(
     say("stability: off, circle, ellipse, penalty")
     summary["stability"] = stability_study(params, sensitivity_frames)
     summary["reasons"] = reasons_for(summary)
+    summary["warnings"] = parameter_warnings(params)
     summary["figures"] = list(FIGURES) if figures else []
 
     write_outputs(outputs, runs, summary, params, figures=figures, progress=say)
