@@ -6,7 +6,9 @@ interrupted; two runs into one directory never mix (issue 13).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import json
 import os
 import signal
@@ -17,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from shoulder_pin.cli import main
 from shoulder_pin.io.csv_table import read_table_csv
@@ -466,3 +470,57 @@ def test_a_body_weight_typed_in_kg_is_named(tmp_path, capsys) -> None:
     assert "is 50.0 % of the body weight" in err
     _, meta = read_table_csv(tmp_path / "slow-abduction.results.csv")
     assert len(meta["warnings"]) == 2
+
+
+# --------------------------------------------------------------------------------------------
+# 3. a fuzzed command line: results or a one-line error, never a traceback
+# --------------------------------------------------------------------------------------------
+
+_NUMBERS = st.one_of(
+    st.integers(-10, 10**6).map(str),
+    st.floats(allow_nan=True, allow_infinity=True, width=32).map(repr),
+    st.sampled_from(["0", "-0", "1e308", "-1e-300", "nan", "inf", "", "x", "3,5"]),
+)
+_KEYS = [
+    "recruitment.fick_k_N_per_cm2",
+    "body.weight_N",
+    "arm.weight_N",
+    "arm.com_distance_m",
+    "rhythm.scapular_ratio",
+    "load.mass_kg",
+    "load.distance_m",
+    "reaction.glenoid_inferior_tilt_deg",
+]
+
+
+@st.composite
+def _simulate_argv(draw) -> list[str]:
+    argv = ["simulate", draw(st.sampled_from(["slow-abduction", "fast-abduction"]))]
+    argv += ["--frames", draw(st.one_of(st.integers(-3, 40).map(str), _NUMBERS))]
+    for flag in ("--load-kg", "--load-distance", "--chunk-frames"):
+        if draw(st.booleans()):
+            argv += [flag, draw(_NUMBERS)]
+    for key in draw(st.lists(st.sampled_from(_KEYS), max_size=2, unique=True)):
+        argv += ["--set", f"{key}={draw(_NUMBERS)}"]
+    return argv
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(argv=_simulate_argv())
+def test_fuzzed_numeric_options_never_give_a_traceback(tmp_path_factory, argv) -> None:
+    """Any numbers in the numeric options: exit 0 or 3 with results, or exit 2 with one line."""
+    out = tmp_path_factory.mktemp("fuzz")
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = main([*argv, "--out", str(out), "--force"])
+        except SystemExit as exc:  # argparse: usage and one error line
+            code = exc.code
+    err = stderr.getvalue()
+    assert code in (0, 2, 3), (argv, err)
+    assert "Traceback" not in err
+    if code == 2:
+        errors = [line for line in err.splitlines() if ": error: " in line]
+        assert len(errors) == 1, (argv, err)
+    else:
+        assert list(out.glob("*.results.csv")), argv

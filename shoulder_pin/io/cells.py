@@ -12,7 +12,6 @@ Metadata values are one line of text each: strings as-is where unambiguous, ever
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -20,16 +19,20 @@ from typing import Any
 import numpy as np
 
 
-def format_number(x: Any) -> str:
-    """One cell's text: ``repr`` of a float (exact round trip), integers as such, NaN as ``nan``."""
-    if isinstance(x, bool | np.bool_):
-        return str(int(x))
-    if isinstance(x, int | np.integer):
-        return str(int(x))
-    v = float(x)
-    if math.isnan(v):
-        return "nan"
-    return repr(v)
+def format_column(values: np.ndarray) -> list[str]:
+    """The cells of a numeric column (shortest exact text, see the module docstring).
+
+    Args:
+        values: a 1-D numeric (or boolean) array, shape (n,).
+
+    Returns:
+        n strings: booleans and integers as integers, floats as ``repr`` (``nan``, ``inf``).
+    """
+    if values.dtype.kind == "b":
+        return ["1" if x else "0" for x in values.tolist()]
+    if values.dtype.kind in "iu":
+        return list(map(str, values.tolist()))
+    return list(map(repr, values.astype(float).tolist()))
 
 
 def column_kind(name: str, values: np.ndarray) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
@@ -23,7 +24,7 @@ from shoulder_pin.io.cells import (
     column_kind,
     decode_metadata_value,
     encode_metadata_value,
-    format_number,
+    format_column,
 )
 from shoulder_pin.io.text_table import (
     TextTable,
@@ -77,6 +78,10 @@ def parse_csv_text(path: str | os.PathLike[str]) -> TextTable:
     return TextTable(p, labels, rows, np.array(numbers), meta, label_line)
 
 
+_NEEDS_QUOTES = re.compile(r'[,"\r\n]|^\s|\s$|^$')
+"""A text cell that csv.writer would quote (separator, quote, line break, padding, empty)."""
+
+
 class CsvTableStream:
     """A CSV table written chunk by chunk into an open text file (memory bounded by the chunk).
 
@@ -114,10 +119,14 @@ class CsvTableStream:
         elif list(cols) != self.labels:
             raise ValueError(f"chunk columns {list(cols)} differ from the first chunk's")
         formatted = [
-            [format_number(x) for x in v] if kinds[name] == "number" else [str(x) for x in v]
+            format_column(v) if kinds[name] == "number" else [str(x) for x in v.tolist()]
             for name, v in cols.items()
         ]
-        self._writer.writerows(zip(*formatted, strict=True))
+        text = [c for name, c in zip(cols, formatted, strict=True) if kinds[name] == "text"]
+        if any(_NEEDS_QUOTES.search(cell) for column in text for cell in column):
+            self._writer.writerows(zip(*formatted, strict=True))
+        else:  # the same text as csv.writer, without its per-cell work (numbers need no quotes)
+            self._fh.writelines(f"{','.join(row)}\n" for row in zip(*formatted, strict=True))
         self.n_rows += next(iter(cols.values())).shape[0]
 
 

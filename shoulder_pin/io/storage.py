@@ -26,7 +26,7 @@ from shoulder_pin.io.cells import (
     check_metadata_key,
     column_kind,
     encode_metadata_value,
-    format_number,
+    format_column,
 )
 from shoulder_pin.io.text_table import TextTable, check_unique_labels, read_lines, split_fields
 
@@ -279,7 +279,7 @@ class StoTableStream:
             lines = self._header(out)
         elif list(out) != self.labels:
             raise ValueError(f"chunk columns {list(out)} differ from the first chunk's")
-        formatted = [[format_number(x) for x in v] for v in out.values()]
+        formatted = [format_column(v) for v in out.values()]
         rows = zip(*formatted, strict=True)
         lines += ["\t".join(c if c != "nan" else "NaN" for c in row) for row in rows]
         self._fh.write("\n".join(lines) + "\n")
