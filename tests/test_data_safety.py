@@ -524,3 +524,39 @@ def test_fuzzed_numeric_options_never_give_a_traceback(tmp_path_factory, argv) -
         assert len(errors) == 1, (argv, err)
     else:
         assert list(out.glob("*.results.csv")), argv
+
+
+# --------------------------------------------------------------------------------------------
+# 6. the viewer stays usable on long recordings
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_long_recording_makes_a_bounded_static_page(tmp_path, capsys) -> None:
+    """`view LONG.mot --html F` (40 s at 25 Hz): a page under 25 MB; the CLI says it decimated.
+
+    The page weighs about 60 kB per distinct frame: 1000 frames would make about 60 MB.
+    """
+    if not os.environ.get("CI"):
+        pytest.importorskip("meshcat")
+    from shoulder_pin.viz.animation import MAX_CLIP_KEYFRAMES
+
+    t = np.arange(0.0, 40.0, 0.04)
+    trial = _mot(tmp_path / "long.mot", t, 60.0 - 60.0 * np.cos(2 * np.pi * t / 20.0))
+    page = tmp_path / "long.html"
+    assert main(["view", str(trial), "--html", str(page)]) == 0
+    out = capsys.readouterr().out
+    assert f"at most {MAX_CLIP_KEYFRAMES} keyframes" in out and "decimated" in out
+    assert page.stat().st_size < 25e6
+
+
+def test_the_live_viewer_draws_at_a_bounded_rate_in_real_time() -> None:
+    """A 1 kHz motion played live: at most max_fps draws per second, ending on the last frame."""
+    from shoulder_pin.viz.animation import play_realtime
+
+    shown: list[int] = []
+    t = np.arange(0.0, 0.5, 0.001)
+    start = time.monotonic()
+    drawn = play_realtime(shown.append, t, max_fps=20.0)
+    wall = time.monotonic() - start
+    assert shown[-1] == t.size - 1 and shown == sorted(set(shown))
+    assert drawn <= 20.0 * wall + 1  # never more often than asked, however loaded the machine

@@ -89,7 +89,19 @@ def run(args: argparse.Namespace) -> int:
         with ShoulderViewer(params, open_server=False) as viewer:
             viewer.animation(results, fps=args.fps)
             viewer.static_html(out, force=args.force)
-        print(f"wrote {out} (open it in a browser; Open Controls > Animations plays and scrubs)")
+        from shoulder_pin.viz.animation import MAX_CLIP_KEYFRAMES, clip_fps
+
+        fps = clip_fps(results.motion.time_s, args.fps)
+        if fps < args.fps:
+            print(
+                f"decimated to {fps:.3g} keyframes per second (asked {args.fps:g}): a static page"
+                f" holds at most {MAX_CLIP_KEYFRAMES} keyframes (about 20 MB)"
+            )
+        size = out.stat().st_size / 1e6
+        print(
+            f"wrote {out} ({size:.1f} MB; open it in a browser; Open Controls > Animations plays"
+            " and scrubs)"
+        )
         return 0
     with ShoulderViewer(params, host=args.host, port=args.port) as viewer:
         print(f"Meshcat viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)

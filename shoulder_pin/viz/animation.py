@@ -25,9 +25,39 @@ from shoulder_pin.viz.scene import TOGGLED, draw_muscles, frame_transforms, set_
 
 logger = logging.getLogger(__name__)
 
+MAX_CLIP_KEYFRAMES = 300
+"""Most keyframes in a clip. A static page weighs about 2 MB plus 60 kB per distinct frame
+(measured: 4.7 MB for 50 frames, 13.4 MB for 200), so this bounds it near 20 MB, which a browser
+opens in seconds; longer motions are decimated (:func:`clip_fps`)."""
+
+MAX_LIVE_FPS = 30.0
+"""Most frames per second of wall time the live viewer draws (a 100 Hz recording is shown at
+this rate, in real time, instead of falling behind and skipping at random)."""
+
+
+def clip_fps(time_s: np.ndarray, fps: float, max_keyframes: int = MAX_CLIP_KEYFRAMES) -> float:
+    """The keyframe rate of a clip: ``fps``, lowered so that the clip has at most ``max_keyframes``.
+
+    Args:
+        time_s: frame times, shape (n,) [s], increasing.
+        fps: the keyframe rate asked for [1/s].
+        max_keyframes: the bound on the number of keyframes (>= 2).
+
+    Returns:
+        The rate to use [1/s] (``fps`` itself when the clip is short enough).
+    """
+    duration = float(time_s[-1] - time_s[0])
+    if math.floor(duration * fps + 1e-9) + 1 <= max_keyframes:
+        return fps
+    return (max_keyframes - 1) / duration
+
 
 def play_realtime(
-    show: Callable[[int], None], time_s: np.ndarray, speed: float = 1.0, loop: bool = False
+    show: Callable[[int], None],
+    time_s: np.ndarray,
+    speed: float = 1.0,
+    loop: bool = False,
+    max_fps: float = MAX_LIVE_FPS,
 ) -> int:
     """Call ``show(k)`` for the frames of a motion in real time (time_s / speed).
 
@@ -36,6 +66,8 @@ def play_realtime(
         time_s: frame times, shape (n,) [s], increasing.
         speed: playback rate, 1 = real time [-].
         loop: start over at the end, until interrupted (KeyboardInterrupt).
+        max_fps: at most this many draws per second of wall time (the frame current at each
+            draw is shown; the last frame always is).
 
     Returns:
         Number of frames drawn.
@@ -45,15 +77,15 @@ def play_realtime(
     t = np.asarray(time_s, dtype=float) - float(time_s[0])
     n, drawn = t.size, 0
     while True:
-        start, last = time.monotonic(), -1
+        start, last, next_draw = time.monotonic(), -1, 0.0
         while last < n - 1:
-            elapsed = (time.monotonic() - start) * speed
-            k = max(int(np.searchsorted(t, elapsed, side="right")) - 1, 0)
+            now = time.monotonic() - start  # wall time [s]
+            k = max(int(np.searchsorted(t, now * speed, side="right")) - 1, 0)
             if k > last:
                 show(k)
-                drawn, last = drawn + 1, k
+                drawn, last, next_draw = drawn + 1, k, now + 1.0 / max_fps
             if last < n - 1:
-                wait = t[last + 1] / speed - (time.monotonic() - start)
+                wait = max(t[last + 1] / speed, next_draw) - (time.monotonic() - start)
                 if wait > 0:
                     time.sleep(wait)
         if not loop:
@@ -100,7 +132,8 @@ def build_animation(
     """Draw every frame's muscles once and key the moving nodes of a clip in real time.
 
     Frame j of the clip (t = j / fps) shows the motion frame :func:`keyframe_frames` gives; the
-    scene at rest shows the first keyframe (static pages too).
+    scene at rest shows the first keyframe (static pages too). A clip longer than
+    :data:`MAX_CLIP_KEYFRAMES` keyframes is decimated (:func:`clip_fps` lowers ``fps``).
 
     Args:
         root: the display root ``shoulder``.
@@ -112,6 +145,7 @@ def build_animation(
     Returns:
         The animation (to send with ``Visualizer.set_animation``).
     """
+    fps = clip_fps(results.motion.time_s, fps)
     frame_of_key = keyframe_frames(results.motion.time_s, fps)
     n_keys = frame_of_key.size
     pct = results.F_pct_max
