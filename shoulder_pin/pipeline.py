@@ -43,7 +43,7 @@ from shoulder_pin.model.motion import ELBOW_FIELDS, Motion
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.wrapping import WrapState
-from shoulder_pin.results import TEXT_COLUMN_VALUES, Results, summarize
+from shoulder_pin.results import TEXT_COLUMN_VALUES, Results, Summary, summarize
 from shoulder_pin.solve.cone import solve_in_cone
 from shoulder_pin.solve.penalty import solve_with_penalty
 from shoulder_pin.solve.problem import RecruitmentProblem
@@ -368,7 +368,7 @@ def analyze_to_files(
     metadata: Mapping[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
     **kwargs,
-) -> dict[str, Any]:
+) -> Summary:
     """Stream the results table of :meth:`Results.columns` to a CSV (and a .sto), chunk by chunk.
 
     Memory is bounded by ``chunk_frames``: no chunk's results or file text outlive it (only five
@@ -388,7 +388,7 @@ def analyze_to_files(
         **kwargs: passed to :func:`analyze_chunks` (formulation, arm, options, ...).
 
     Returns:
-        The summary of the whole run (:func:`~shoulder_pin.results.summarize`).
+        The :class:`~shoulder_pin.results.Summary` of the whole run.
     """
     params = params if params is not None else load_parameters()
     keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
@@ -447,4 +447,4 @@ def analyze_to_csv(
     s = analyze_to_files(
         motion, path, params, chunk_frames=chunk_frames, force=force, progress=progress, **kwargs
     )
-    return {k: s[k] for k in ("n_frames", "n_solved", "n_infeasible", "n_failed")}
+    return {k: getattr(s, k) for k in ("n_frames", "n_solved", "n_infeasible", "n_failed")}

@@ -199,11 +199,8 @@ class Results:
         frame = params_glenoid_frame(self.params, self.motion.q)
         return glenoid_measures(self.R, frame, stability)
 
-    def summary(self) -> dict[str, Any]:
-        """Headline numbers: maximum reaction (all frames, and solved frames only) and counts.
-
-        See :func:`summarize`.
-        """
+    def summary(self) -> Summary:
+        """Headline numbers: maximum reaction (all frames, and solved frames only) and counts."""
         out = summarize(
             self.R_bw_pct,
             self.motion.elevation_deg(),
@@ -213,12 +210,14 @@ class Results:
             self.recruitment.n_qp,
         )
         margin = np.degrees(self.glenoid.margin_rad)
-        out["stability_mode"] = self.params.stability.mode
-        out["n_unstable"] = int(self.unstable.sum())
-        out["n_outside_border"] = int(np.sum(~self.glenoid.inside))
-        out["n_towards_glenoid"] = int(np.sum(self.glenoid.angle_rad < np.pi / 2))
-        out["min_stability_margin_deg"] = float(margin.min())
-        return out
+        return dataclasses.replace(
+            out,
+            stability_mode=self.params.stability.mode,
+            n_unstable=int(self.unstable.sum()),
+            n_outside_border=int(np.sum(~self.glenoid.inside)),
+            n_towards_glenoid=int(np.sum(self.glenoid.angle_rad < np.pi / 2)),
+            min_stability_margin_deg=float(margin.min()),
+        )
 
     def unsolved_error(self) -> InfeasibleRecruitmentError | None:
         """The error that strict callers raise when some frames are not solved, else None.
@@ -280,6 +279,60 @@ def run_metadata(
     }
 
 
+@dataclasses.dataclass(frozen=True)
+class Summary:
+    """Headline numbers of a run: maximum reaction (all frames, solved frames only) and counts.
+
+    The maximum over all frames includes infeasible frames (their best-effort forces); where it
+    falls on one, ``max_R_on_infeasible_frame`` says so. Nothing is dropped silently.
+
+    Attributes:
+        max_R_bw_pct: maximum joint reaction over all frames [% BW].
+        elevation_at_max_deg: elevation at that frame [deg]; time_at_max_s its time [s].
+        max_R_on_infeasible_frame: whether that frame is infeasible (best-effort forces).
+        n_frames, n_solved, n_infeasible, n_failed: frame counts; n_qp: frames that needed the QP.
+        max_residual_Nm: largest moment residual of any frame [N m].
+        max_R_bw_pct_solved: maximum over solved frames [% BW], None if none is solved;
+            elevation_at_max_solved_deg its elevation [deg].
+        infeasible_elevation_range_deg: (lowest, highest) elevation of the infeasible frames
+            [deg], None if there are none.
+        infeasible_frames, failed_frames: runs of frame indices, [[first, last], ...].
+        stability_mode: the glenoid stability mode of the run (None from a bare table);
+            n_unstable: frames feasible without the border but not with it; n_outside_border,
+            n_towards_glenoid: frames whose R is outside the border / points into the glenoid;
+            min_stability_margin_deg: the smallest angular margin to the border [deg].
+    """
+
+    max_R_bw_pct: float
+    elevation_at_max_deg: float
+    time_at_max_s: float
+    max_R_on_infeasible_frame: bool
+    n_frames: int
+    n_solved: int
+    n_infeasible: int
+    n_failed: int
+    n_qp: int
+    max_residual_Nm: float
+    max_R_bw_pct_solved: float | None
+    elevation_at_max_solved_deg: float | None
+    infeasible_elevation_range_deg: tuple[float, float] | None
+    infeasible_frames: tuple[tuple[int, int], ...]
+    failed_frames: tuple[tuple[int, int], ...]
+    stability_mode: str | None = None
+    n_unstable: int | None = None
+    n_outside_border: int | None = None
+    n_towards_glenoid: int | None = None
+    min_stability_margin_deg: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields as plain JSON-ready Python (tuples as lists)."""
+        return {f.name: _listed(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+def _listed(value: Any) -> Any:
+    return [_listed(v) for v in value] if isinstance(value, tuple) else value
+
+
 def summarize(
     R_bw_pct: np.ndarray,
     elevation_deg: np.ndarray,
@@ -287,11 +340,8 @@ def summarize(
     status: np.ndarray,
     residual_Nm: np.ndarray,
     n_qp: int,
-) -> dict[str, Any]:
-    """Headline numbers of a run: maximum reaction (all frames, solved frames only) and counts.
-
-    The maximum over all frames includes infeasible frames (their best-effort forces); where it
-    falls on one, ``max_R_on_infeasible_frame`` says so. Nothing is dropped silently.
+) -> Summary:
+    """The :class:`Summary` of a run from its per-frame columns.
 
     Args:
         R_bw_pct: joint reaction per frame, shape (n,) [% BW].
@@ -307,30 +357,25 @@ def summarize(
     status = np.asarray(status)
     solved = status == SOLVED
     infeasible = status == INFEASIBLE
-    out: dict[str, Any] = {
-        "max_R_bw_pct": float(R[k]),
-        "elevation_at_max_deg": float(elev[k]),
-        "time_at_max_s": float(time_s[k]),
-        "max_R_on_infeasible_frame": bool(status[k] == INFEASIBLE),
-        "n_frames": int(R.size),
-        "n_solved": int(solved.sum()),
-        "n_infeasible": int(infeasible.sum()),
-        "n_failed": int(np.sum(~solved & ~infeasible)),
-        "n_qp": int(n_qp),
-        "max_residual_Nm": float(np.max(residual_Nm)),
-    }
-    if solved.any():
-        ks = int(np.flatnonzero(solved)[np.argmax(R[solved])])
-        out["max_R_bw_pct_solved"] = float(R[ks])
-        out["elevation_at_max_solved_deg"] = float(elev[ks])
-    else:
-        out["max_R_bw_pct_solved"] = None
-        out["elevation_at_max_solved_deg"] = None
-    if infeasible.any():
-        out["infeasible_elevation_range_deg"] = [
-            float(elev[infeasible].min()),
-            float(elev[infeasible].max()),
-        ]
-    out["infeasible_frames"] = frame_ranges(np.flatnonzero(infeasible))
-    out["failed_frames"] = frame_ranges(np.flatnonzero(~solved & ~infeasible))
-    return out
+    ks = int(np.flatnonzero(solved)[np.argmax(R[solved])]) if solved.any() else None
+    return Summary(
+        max_R_bw_pct=float(R[k]),
+        elevation_at_max_deg=float(elev[k]),
+        time_at_max_s=float(time_s[k]),
+        max_R_on_infeasible_frame=bool(status[k] == INFEASIBLE),
+        n_frames=int(R.size),
+        n_solved=int(solved.sum()),
+        n_infeasible=int(infeasible.sum()),
+        n_failed=int(np.sum(~solved & ~infeasible)),
+        n_qp=int(n_qp),
+        max_residual_Nm=float(np.max(residual_Nm)),
+        max_R_bw_pct_solved=None if ks is None else float(R[ks]),
+        elevation_at_max_solved_deg=None if ks is None else float(elev[ks]),
+        infeasible_elevation_range_deg=(
+            (float(elev[infeasible].min()), float(elev[infeasible].max()))
+            if infeasible.any()
+            else None
+        ),
+        infeasible_frames=tuple(tuple(r) for r in frame_ranges(np.flatnonzero(infeasible))),
+        failed_frames=tuple(tuple(r) for r in frame_ranges(np.flatnonzero(~solved & ~infeasible))),
+    )

@@ -11,6 +11,8 @@ from shoulder_pin.cli import main
 from shoulder_pin.io.csv_table import read_table_csv
 from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.parameters import MUSCLE_NAMES
+from shoulder_pin.paper.literature import PAPER
+from shoulder_pin.paper.movements import MOVEMENTS
 
 SCHEMA = (
     [
@@ -92,21 +94,29 @@ def test_reproduce_end_to_end(tmp_path, capsys):
     )
     assert code == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    for name in ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction"):
+    for name in MOVEMENTS:
+        h = summary["headlines"][name]
         for key in ("max_R_bw_pct", "elevation_at_max_deg", "n_frames", "n_infeasible"):
-            assert key in summary[name]
-        assert summary[name]["n_frames"] == 40
+            assert key in h["summary"]
+        assert h["summary"]["n_frames"] == 40
         assert (tmp_path / f"{name}.csv").exists()
-    assert {"no_load_R_bw_pct", "load_2kg_R_bw_pct"} <= set(summary["static_45deg"])
-    assert summary["paper"]["slow-abduction"]["max_R_bw_pct"] == 87.0
-    assert summary["parameters"]["rhythm.scapular_ratio"] == pytest.approx(1 / 3)
+        assert summary["paper"]["max_R_bw_pct"][name] == PAPER.max_R_bw_pct[name]
+    no_load, load = summary["cases_45"]
+    assert no_load["load_mass_kg"] == 0 and load["load_mass_kg"] == PAPER.load_mass_kg
+    assert summary["parameters"]["rhythm.scapular_ratio"] == pytest.approx(0.5)
     assert summary["parameters"]["recruitment.cost_weighting"] == "stress"
+    crossings = {c["muscle"]: c for c in summary["moment_arm_crossings"]}
+    for name, paper_deg in PAPER.elevating_from_deg.items():
+        assert abs(crossings[name]["elevation_deg"] - paper_deg) < 1.0
     report = (tmp_path / "report.md").read_text()
     assert "## Sensitivity" in report and "## Qualitative statements" in report
     for png in ("moment_arms.png", "forces.png", "kinematics.png"):
         assert (tmp_path / png).stat().st_size > 10_000
     out = capsys.readouterr().out
     assert "[ 1]" in out  # progress lines
+    assert "rhythm: k = 0.5" in out
+    for c in crossings.values():
+        assert f"{c['muscle']} elevating from {c['elevation_deg']:.1f} deg" in out
 
 
 def test_bad_parameter_override_is_one_line(tmp_path, capsys):

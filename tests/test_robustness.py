@@ -751,7 +751,7 @@ def test_analyze_strict_raises_naming_frames(params) -> None:
     motion = builtin_motion("slow-abduction", 30)
     res = analyze(motion, heavy)
     bad = np.flatnonzero(res.status != "solved")
-    assert res.summary()["infeasible_frames"] == [[int(bad[0]), 29]]
+    assert res.summary().infeasible_frames == ((int(bad[0]), 29),)
     with pytest.raises(InfeasibleRecruitmentError) as info:
         analyze(motion, heavy, strict=True)
     exc = info.value

@@ -92,7 +92,7 @@ def test_infeasible_frames_are_flagged_with_best_effort_and_violation(params, ro
     assert not np.any(feasible & (res.status != "solved"))
     assert not np.any(~feasible & (res.status == "solved"))
     summary = res.summary()
-    assert summary["n_unstable"] == int(ci.sum())
+    assert summary.n_unstable == int(ci.sum())
     assert "border" in str(res.unsolved_error())
 
 

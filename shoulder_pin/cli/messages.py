@@ -5,6 +5,10 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from shoulder_pin.results import Summary
 
 EXIT_ERROR = 2
 """Exit code of a run stopped by an error of shoulder_pin (bad input, unwritable output)."""
@@ -18,28 +22,28 @@ def warn(text: str) -> None:
     print(f"shoulder-pin: warning: {text}", file=sys.stderr)
 
 
-def report_infeasible(summary: dict, label: str, strict: bool) -> int:
+def report_infeasible(summary: Summary, label: str, strict: bool) -> int:
     """Warn about infeasible and failed frames of a summary; the exit code they call for."""
     from shoulder_pin.results import format_frame_ranges
 
-    n_inf, n_failed = summary["n_infeasible"], summary["n_failed"]
+    n_inf, n_failed = summary.n_infeasible, summary.n_failed
     if not n_inf + n_failed:
         return 0
     tail = "; exit code 3 (--strict)" if strict else ""
     if n_inf:
-        lo, hi = summary["infeasible_elevation_range_deg"]
+        lo, hi = summary.infeasible_elevation_range_deg
         elevation = f"{lo:.0f} deg" if f"{lo:.0f}" == f"{hi:.0f}" else f"{lo:.0f}-{hi:.0f} deg"
         warn(
-            f"{label}: {n_inf} of {summary['n_frames']} frames infeasible"
-            f" ({format_frame_ranges(summary['infeasible_frames'])}, elevation {elevation}):"
+            f"{label}: {n_inf} of {summary.n_frames} frames infeasible"
+            f" ({format_frame_ranges(summary.infeasible_frames)}, elevation {elevation}):"
             " no muscle forces within [F_min, F_max] produce the required moment; their"
             " best-effort forces are written with status 'infeasible' and the moment residual"
-            f" in residual_Nm (max {summary['max_residual_Nm']:.3g} N m){tail}"
+            f" in residual_Nm (max {summary.max_residual_Nm:.3g} N m){tail}"
         )
     if n_failed:
         warn(
-            f"{label}: {n_failed} of {summary['n_frames']} frames failed"
-            f" ({format_frame_ranges(summary['failed_frames'])}): the solver's forces could not be"
+            f"{label}: {n_failed} of {summary.n_frames} frames failed"
+            f" ({format_frame_ranges(summary.failed_frames)}): the solver's forces could not be"
             f" verified; written with status 'failed'{tail}"
         )
     return EXIT_STRICT_INFEASIBLE if strict else 0

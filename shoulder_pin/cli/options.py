@@ -19,6 +19,7 @@ from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.io.motion_files import MAX_POLYORDER
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import ModelParameters, load_parameters, parse_override
+from shoulder_pin.model.presets import PRESETS, preset
 from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
 
 MOTION_CHOICES = ", ".join(BUILTIN_MOTIONS) + ","
@@ -102,6 +103,13 @@ def add_common(p: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="override a parameter by its file key, e.g. rhythm.scapular_ratio=0.5 (repeatable)",
     )
+    p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default=None,
+        help="apply a named alternative before --set: "
+        + "; ".join(f"{p.name}: {p.description}" for p in PRESETS.values()),
+    )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
 
 
@@ -179,8 +187,9 @@ def _given(args: argparse.Namespace | None, options) -> list[str]:
 
 
 def parameters(args: argparse.Namespace) -> ModelParameters:
-    """The parameters of ``--params`` (or the packaged file) with the ``--set`` overrides."""
-    overrides = dict(parse_override(text) for text in args.set or [])
+    """The parameters of ``--params`` (or the packaged file), ``--preset``, then ``--set``."""
+    overrides = dict(preset(args.preset).overrides) if getattr(args, "preset", None) else {}
+    overrides.update(parse_override(text) for text in args.set or [])
     return load_parameters(args.params, overrides)
 
 

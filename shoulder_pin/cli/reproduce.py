@@ -10,8 +10,6 @@ from shoulder_pin.cli.messages import report_infeasible, warn
 from shoulder_pin.cli.options import add_common, int_at_least, parameters, plausibility_warnings
 from shoulder_pin.errors import ParameterError
 
-_MOVEMENTS = ("slow-abduction", "slow-abduction-rotation", "fast-abduction", "invivo-abduction")
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``reproduce`` subcommand."""
@@ -68,22 +66,28 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     figures_text = ", ".join(summary["figures"]) if summary["figures"] else "no figures"
     print(f"wrote {out / 'summary.json'}, {out / 'report.md'}, the tables and {figures_text}")
-    print("movement                 max R [% BW]  solved frames only  (paper)  infeasible frames")
-    for name in _MOVEMENTS:
-        s = summary[name]
-        solved = s["max_R_bw_pct_solved"]
-        solved_text = "-" if solved is None else f"{solved:.1f}"
+    k = summary["parameters"]["rhythm.scapular_ratio"]
+    print(f"rhythm: k = {k:.4g} (the scapula turns by k * theta)")
+    for c in summary["moment_arm_crossings"]:
+        at = "never" if c.elevation_deg is None else f"{c.elevation_deg:.1f} deg"
+        print(f"{c.muscle} elevating from {at} (paper {c.paper_deg:g} deg)")
+    paper = summary["paper"]
+    print("movement                 max R [% BW]  (paper)  infeasible frames")
+    for name, h in summary["headlines"].items():
+        ours = "-" if h.max_R_bw_pct is None else f"{h.max_R_bw_pct:.1f}"
+        edge = " (limit at a band's edge)" if h.at_band_edge else ""
         print(
-            f"{name:25s} {s['max_R_bw_pct']:11.1f}  {solved_text:>18s}"
-            f"  ({summary['paper'][name]['max_R_bw_pct']:5.0f})"
-            f"  {s['n_infeasible']:4d} of {s['n_frames']}"
+            f"{name:25s} {ours:>11s}  ({paper.max_R_bw_pct[name]:5.0f})"
+            f"  {h.summary.n_infeasible:4d} of {h.summary.n_frames}{edge}"
         )
-    st = summary["static_45deg"]
+    no_load, load = summary["cases_45"]
     print(
-        f"45 deg static: {st['no_load_R_bw_pct']:.1f} % BW without load (paper 52),"
-        f" {st['load_2kg_R_bw_pct']:.1f} % BW with 2 kg at {st['load_distance_m']:g} m (paper 95)"
+        f"{paper.case_elevation_deg:g} deg (slow abduction's frame): {no_load.moving_R_bw_pct:.1f}"
+        f" % BW without load (paper {paper.case_no_load_R_bw_pct:g}),"
+        f" {load.moving_R_bw_pct:.1f} % BW with {load.load_mass_kg:g} kg at"
+        f" {load.load_distance_m:g} m (paper {paper.case_load_R_bw_pct:g})"
     )
     code = 0
-    for name in _MOVEMENTS:
-        code = max(code, report_infeasible(summary[name], name, args.strict))
+    for name, h in summary["headlines"].items():
+        code = max(code, report_infeasible(h.summary, name, args.strict))
     return code

@@ -113,14 +113,14 @@ def run(args: argparse.Namespace) -> int:
     for path in outputs.written:
         print(f"wrote {path}")
     where = ""
-    if s["max_R_on_infeasible_frame"]:
-        solved = s["max_R_bw_pct_solved"]
+    if s.max_R_on_infeasible_frame:
+        solved = s.max_R_bw_pct_solved
         where = " (an infeasible frame; solved frames: " + (
             f"{solved:.1f} % BW)" if solved is not None else "none)"
         )
     print(
-        f"max joint reaction {s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg"
-        f"{where}; {s['n_solved']} solved, {s['n_infeasible']} infeasible of {s['n_frames']} frames"
+        f"max joint reaction {s.max_R_bw_pct:.1f} % BW at {s.elevation_at_max_deg:.0f} deg"
+        f"{where}; {s.n_solved} solved, {s.n_infeasible} infeasible of {s.n_frames} frames"
     )
     for note in notes:
         print(f"note: {note}")

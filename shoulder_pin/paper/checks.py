@@ -179,13 +179,13 @@ def _qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
     )
     muscle_check("3.3", "The PD is completely inactive", ("PD",), pd_inactive)
     s_slow, s_fast = slow.summary(), fast.summary()
-    diff = s_fast["max_R_bw_pct"] - s_slow["max_R_bw_pct"]
+    diff = s_fast.max_R_bw_pct - s_slow.max_R_bw_pct
     checks.append(
         _check(
             "3.4",
             "Fast abduction does not change the maximal reaction",
             abs(diff) < 5.0,
-            f"max R {s_fast['max_R_bw_pct']:.1f} vs {s_slow['max_R_bw_pct']:.1f} % BW"
+            f"max R {s_fast.max_R_bw_pct:.1f} vs {s_slow.max_R_bw_pct:.1f} % BW"
             f" ({diff:+.1f}; threshold 5 % BW)",
         )
     )
@@ -205,8 +205,8 @@ def _qualitative_checks(runs: Mapping[str, Results]) -> list[dict[str, Any]]:
         _check(
             "3.5",
             "The in vivo-like movement lowers the maximal reaction",
-            s_vivo["max_R_bw_pct"] < s_fast["max_R_bw_pct"],
-            f"max R {s_vivo['max_R_bw_pct']:.1f} vs {s_fast['max_R_bw_pct']:.1f} % BW (fast);"
+            s_vivo.max_R_bw_pct < s_fast.max_R_bw_pct,
+            f"max R {s_vivo.max_R_bw_pct:.1f} vs {s_fast.max_R_bw_pct:.1f} % BW (fast);"
             " our substitute curve, not the recorded one",
         )
     )

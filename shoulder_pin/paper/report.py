@@ -1,11 +1,17 @@
-"""report.md: the paper's numbers beside ours, with reasons, built from the reproduction summary."""
+"""report.md: the paper's numbers beside ours, built only from the run's data and parameters.
+
+Every number and every verdict in the report comes from the summary that
+:func:`~shoulder_pin.paper.reproduction.reproduce` builds (the run's results and parameters); the
+fixed prose is only what is true for any input (definitions, what the paper says).
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 from shoulder_pin.model.muscle_parameters import MUSCLE_NAMES as PAPER_MUSCLES
-from shoulder_pin.paper.cases import MOVEMENTS
+from shoulder_pin.model.parameters import load_parameters
+from shoulder_pin.paper.movements import INVIVO_DURATION_S, MOVEMENTS
 from shoulder_pin.paper.stability import render_stability_section
 
 
@@ -53,73 +59,126 @@ def _muscle_set_line(summary: dict[str, Any]) -> str:
     return line
 
 
-def _crossings_line(summary: dict[str, Any]) -> str:
-    names = summary.get("muscles", list(PAPER_MUSCLES))
-    crossings = summary["moment_arm_crossings"]
+def _default_note(key: str, value: float, why: str) -> str:
+    """``why`` when ``value`` is the packaged default's, else a note that the run set it."""
+    default = load_parameters().summary()[key]
+    if abs(float(value) - float(default)) <= 1e-12 * max(1.0, abs(float(default))):
+        return why
+    return f"set for this run (the packaged default is {default:g})"
+
+
+def _headline_rows(summary: dict[str, Any]) -> list[str]:
+    paper = summary["paper"]
+    n_checks = len(summary["qualitative"])
+    n_pass = sum(bool(c["passed"]) for c in summary["qualitative"])
+    lines = []
+    for name, h in summary["headlines"].items():
+        s = h.summary
+        notes = []
+        if s.n_infeasible:
+            bands = ", ".join(f"{lo:.1f}-{hi:.1f} deg" for lo, hi in h.bands_deg)
+            notes.append(
+                f"infeasible from {bands} (edges located by bisection in time); the paper"
+                " reports no infeasible frame"
+            )
+            if h.at_band_edge:
+                notes.append("the maximum is the limit of the feasible reaction at a band's edge")
+            notes.append(f"all frames with best-effort forces: {s.max_R_bw_pct:.1f} % BW")
+        if s.n_failed:
+            notes.append(f"{s.n_failed} frames failed (not verified)")
+        ours, ref = h.max_R_bw_pct, paper.max_R_bw_pct[name]
+        if ours is not None:
+            notes.append(f"{ours - ref:+.1f} % BW from the paper")
+        lines.append(
+            f"| {name}: max reaction | {ref:.0f} | {_fmt(ours)} | {_fmt(h.elevation_at_max_deg, 0)}"
+            f" | {s.n_infeasible} of {s.n_frames} | {'; '.join(notes)} |"
+        )
+    for case, ref, vivo in zip(
+        summary["cases_45"],
+        (paper.case_no_load_R_bw_pct, paper.case_load_R_bw_pct),
+        (paper.in_vivo_no_load_R_bw_pct, paper.in_vivo_load_R_bw_pct),
+        strict=True,
+    ):
+        what = (
+            "no load"
+            if case.load_mass_kg == 0
+            else f"{case.load_mass_kg:g} kg at {case.load_distance_m:.2f} m"
+        )
+        n_bad = int(case.moving_status != "solved") + int(case.static_status != "solved")
+        lines.append(
+            f"| {paper.case_elevation_deg:g} deg, {what} | {ref:.0f} (in vivo {vivo:.0f}) |"
+            f" {case.moving_R_bw_pct:.1f} (static pose: {case.static_R_bw_pct:.1f}) |"
+            f" {paper.case_elevation_deg:g} | {n_bad} of 2 | frame of the slow abduction at"
+            f" t = {case.time_s:.2f} s (arm moving), static pose beside it;"
+            f" {case.moving_R_bw_pct - ref:+.1f} % BW from the paper |"
+        )
+    lines.append("")
+    lines.append(
+        f"Shape: {n_pass} of {n_checks} qualitative statements of the paper hold with these"
+        " parameters (see below)."
+    )
+    return lines
+
+
+def _crossing_lines(summary: dict[str, Any]) -> list[str]:
     k = summary["parameters"]["rhythm.scapular_ratio"]
-    if "AD" not in names or "PD" not in names:
-        return (
+    if not summary["moment_arm_crossings"]:
+        return [
             "The paper's AD and PD sign changes (about 30 and 110 deg): not applicable, the model"
             " has no muscle named AD or PD."
+        ]
+    lines = [
+        "| muscle | elevating from [deg] | paper (Fig. 3) [deg] | difference [deg] |"
+        " glenohumeral angle [deg] | k that puts it at the paper's angle |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in summary["moment_arm_crossings"]:
+        diff = None if c.elevation_deg is None else c.elevation_deg - c.paper_deg
+        implied = None if c.glenohumeral_deg is None else 1.0 - c.glenohumeral_deg / c.paper_deg
+        lines.append(
+            f"| {c.muscle} | {_fmt(c.elevation_deg)} | {c.paper_deg:g} | {_fmt(diff, 1)} |"
+            f" {_fmt(c.glenohumeral_deg)} | {_fmt(implied, 3)} |"
         )
-    return (
-        f"AD becomes elevating from {_fmt(crossings['AD_elevating_from_deg'])}"
-        f" deg and PD from {_fmt(crossings['PD_elevating_from_deg'])} deg"
-        f" with k = {k:.3g} (paper: about 30 and 110 deg). The sensitivity"
-        " table shows the crossings for k = 1/2."
-    )
+    lines += [
+        "",
+        f"This run uses k = {k:.4g}. The glenohumeral angle of a crossing does not depend on k"
+        " (the scapula's rotation is common to origin and sphere); the humerothoracic angle is"
+        " glenohumeral / (1 - k).",
+    ]
+    return lines
 
 
 def render_report(summary: dict[str, Any]) -> str:
     """The text of report.md (markdown) from the summary that ``reproduce`` builds."""
     p = summary["parameters"]
     paper = summary["paper"]
-    st = summary["static_45deg"]
     lines = [
         "# Reproduction of section 3 of Terrier et al. (2010)",
         "",
         f"Made by `shoulder-pin reproduce` (shoulder_pin {summary['version']}) on"
         f" {summary['created']}, {p['n_frames']} frames per movement,"
-        f" formulation `{p['formulation']}`. {_figures_line(summary)} Tables: `<movement>.csv`.",
+        f" formulation `{p['formulation']}`, rhythm k = {p['rhythm.scapular_ratio']:.4g},"
+        f" body weight {p['body.weight_N']:g} N. {_figures_line(summary)}"
+        " Tables: `<movement>.csv`.",
         "",
         _muscle_set_line(summary),
         "",
         "## Headline numbers",
         "",
-        "| quantity | paper [% BW] | ours [% BW] | at elevation [deg] | infeasible frames"
-        " | why they differ |",
-        "|---|---|---|---|---|---|",
-    ]
-    reasons = summary["reasons"]
-    for name in MOVEMENTS:
-        s = summary[name]
-        solved = s.get("max_R_bw_pct_solved")
-        ours = _fmt(s["max_R_bw_pct"])
-        if s["n_infeasible"]:
-            ours += f" (solved frames only: {_fmt(solved)})"
-        lines.append(
-            f"| {name}: max reaction | {_fmt(paper[name]['max_R_bw_pct'], 0)} | {ours} |"
-            f" {_fmt(s['elevation_at_max_deg'], 0)} | {s['n_infeasible']} of {s['n_frames']} |"
-            f" {reasons.get(name, '')} |"
-        )
-    lines.append(
-        f"| 45 deg static, no load | {_fmt(paper['static_45deg']['no_load_R_bw_pct'], 0)}"
-        f" (in vivo 50) | {_fmt(st['no_load_R_bw_pct'])} | 45 | 0 | {reasons['static_no_load']} |"
-    )
-    lines.append(
-        f"| 45 deg static, 2 kg in the hand | {_fmt(paper['static_45deg']['load_2kg_R_bw_pct'], 0)}"
-        f" (in vivo 90) | {_fmt(st['load_2kg_R_bw_pct'])} | 45 | 0 | {reasons['static_load']} |"
-    )
-    lines += [
+        "Our maximum is over the feasible part of each movement: its solved frames and, where a"
+        " band of frames is infeasible (no forces within 0 <= F <= F_max produce the required"
+        " moment), the limit of the reaction at the band's edges, located by bisection in time so"
+        " that it does not depend on the sampling. Infeasible frames keep their best-effort"
+        " forces in the tables and are counted, never dropped.",
         "",
-        "Infeasible frames are frames where no set of forces within 0 <= F <= F_max produces the"
-        " required moment; their forces are the best effort (least moment violation) and they are"
-        " counted above, never dropped. The maximum over all frames includes them; the maximum"
-        " over solved frames is given beside it.",
+        "| quantity | paper [% BW] | ours [% BW] | at elevation [deg] | infeasible frames"
+        " | notes |",
+        "|---|---|---|---|---|---|",
+        *_headline_rows(summary),
         "",
         "## Moment arms (section 3.1)",
         "",
-        _crossings_line(summary),
+        *_crossing_lines(summary),
         "",
         "Elevation moment arms beside the cadaveric data (a band for SS, single curves for the"
         " others, IS left out by the source; abductor positive, mm; glenohumeral"
@@ -138,61 +197,93 @@ def render_report(summary: dict[str, Any]) -> str:
             f"| {row['muscle']} | {row['glenohumeral_deg']:g} | {row['ours_mm']:.1f} | {band} |"
             f" {'yes' if row['within_2mm'] else 'no'} |"
         )
+    k2 = summary["other_rhythm_k"]
     lines += [
         "",
         "## Qualitative statements of sections 3.2-3.5",
         "",
-        f"Checked with the parameters above (k = {p['rhythm.scapular_ratio']:.3g}) and again with"
-        " the other reading of the rhythm, k = 1/2.",
+        f"Checked with the parameters above (k = {p['rhythm.scapular_ratio']:.4g}) and again with"
+        f" the other reading of the rhythm, k = {k2:.4g}.",
         "",
-        "| section | statement | holds | evidence | holds, k = 1/2 | evidence, k = 1/2 |",
+        f"| section | statement | holds | evidence | holds, k = {k2:.3g} |"
+        f" evidence, k = {k2:.3g} |",
         "|---|---|---|---|---|---|",
     ]
-    for c, c2 in zip(summary["qualitative"], summary["qualitative_rhythm_one_half"], strict=True):
+    for c, c2 in zip(summary["qualitative"], summary["qualitative_other_rhythm"], strict=True):
         lines.append(
             f"| {c['section']} | {c['statement']} | {_verdict(c)} |"
             f" {c['evidence']} | {_verdict(c2)} | {c2['evidence']} |"
         )
+    labels = [MOVEMENTS[name].label for name in summary["headlines"]]
     lines += [
         "",
         "## Sensitivity to the ambiguous choices",
         "",
-        f"One choice changed at a time from the defaults ({summary['sensitivity_frames']} frames"
-        " per movement). Reaction maxima in % BW; (n) = infeasible frames.",
+        f"One choice changed at a time from this run's parameters ({summary['sensitivity_frames']}"
+        " frames per movement). Reaction maxima over the feasible part (solved frames and band"
+        f" edges) in % BW; (n) = infeasible frames; the {paper.case_elevation_deg:g} deg cases"
+        " are the slow movement's frame.",
         "",
-        "| choice | value | slow | slow + rotation | fast | in vivo-like | 45 deg | 45 deg + 2 kg |"
-        " AD / PD elevating from [deg] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| choice | value | "
+        + " | ".join(labels)
+        + f" | {paper.case_elevation_deg:g} deg | {paper.case_elevation_deg:g} deg +"
+        f" {paper.load_mass_kg:g} kg | AD / PD elevating from [deg] |",
+        "|---|---|" + "---|" * len(labels) + "---|---|---|",
     ]
     for r in summary["sensitivity"]:
         cells = []
-        for name in MOVEMENTS:
-            v = _fmt(r[f"{name}.max_R_bw_pct"])
+        for name in summary["headlines"]:
             n = r[f"{name}.n_infeasible"]
-            cells.append(v + (f" ({n})" if n else ""))
-        mark = " (default)" if r["default"] else ""
+            cells.append(_fmt(r[f"{name}.max_R_bw_pct"]) + (f" ({n})" if n else ""))
+        mark = " (this run)" if r["default"] else ""
         lines.append(
             f"| {r['choice']} | {r['value']}{mark} | "
             + " | ".join(cells)
-            + f" | {_fmt(r['static_45deg.no_load_R_bw_pct'])}"
-            f" | {_fmt(r['static_45deg.load_2kg_R_bw_pct'])}"
-            f" | {_fmt(r['AD_elevating_from_deg'], 0)} / {_fmt(r['PD_elevating_from_deg'], 0)} |"
+            + f" | {_fmt(r['case_45.no_load_R_bw_pct'])} | {_fmt(r['case_45.load_R_bw_pct'])}"
+            f" | {_fmt(r.get('AD_elevating_from_deg'), 0)}"
+            f" / {_fmt(r.get('PD_elevating_from_deg'), 0)} |"
         )
-    d95 = summary.get("load_distance_for_paper_2kg_m")
     if "stability" in summary:
         lines += ["", *render_stability_section(summary["stability"])]
     lines += [
         "",
+        "## The in vivo stand-in's duration",
+        "",
+        "The recorded curve of movement 4 is not published; the paper says it lasted about as"
+        f" long as the fast movement ({MOVEMENTS['fast-abduction'].end_time_s:.2f} s to"
+        " 150 deg). Our stand-in is a minimum-jerk rise to 150 deg (zero velocity and"
+        f" acceleration at the start) of {INVIVO_DURATION_S:g} s. Its maximum reaction against"
+        " its duration, with these parameters:",
+        "",
+        "| duration [s] | max reaction [% BW] | at elevation [deg] | infeasible frames |",
+        "|---|---|---|---|",
+    ]
+    for d, h in summary["invivo_durations"]:
+        lines.append(
+            f"| {d:g} | {_fmt(h.max_R_bw_pct)} | {_fmt(h.elevation_at_max_deg, 0)} |"
+            f" {h.summary.n_infeasible} of {h.summary.n_frames} |"
+        )
+    d95 = summary.get("load_distance_for_paper_load_m")
+    dist = p["load.distance_m"]
+    bw = p["body.weight_N"]
+    lines += [
+        "",
         "## Notes",
         "",
-        "- The paper's 95 % BW with 2 kg at 45 deg is reached with the load at"
-        f" {_fmt(d95, 2)} m from the joint; we keep {_fmt(st['load_distance_m'], 2)} m"
-        " (anthropometry: the hand's centre for a 1.75 m adult) and do not tune it.",
-        "- The in vivo curve of movement 4 was not published: `invivo-abduction` is our"
-        " minimum-jerk substitute (0 to 150 deg in 1 s, zero velocity and acceleration at the"
-        " start). Any recorded curve can be run with `shoulder-pin simulate FILE`.",
-        "- Body weight 750 N (the arm's 37.5 N is 5 % BW in Dempster's tables) is not stated in"
-        " the paper; every % BW scales with it.",
+        f"- The paper's {paper.case_load_R_bw_pct:g} % BW with {paper.load_mass_kg:g} kg at"
+        f" {paper.case_elevation_deg:g} deg is reached here with the load at {_fmt(d95, 2)} m from"
+        f" the joint; this run puts it at {dist:.2f} m ("
+        + _default_note(
+            "load.distance_m", dist, "the hand's centre of a 1.75 m adult, anthropometry"
+        )
+        + "); not tuned.",
+        f"- Body weight {bw:g} N ("
+        + _default_note(
+            "body.weight_N",
+            bw,
+            "not stated in the paper: the arm's 37.5 N is 5 % BW in Dempster's tables",
+        )
+        + "); every % BW scales with it.",
         "",
         "## Parameters used",
         "",
@@ -202,28 +293,3 @@ def render_report(summary: dict[str, Any]) -> str:
     for key, value in p.items():
         lines.append(f"| `{key}` | {value} |")
     return "\n".join(lines) + "\n"
-
-
-def reasons_for(summary: dict[str, Any]) -> dict[str, str]:
-    """Why each headline number differs from the paper's, keyed by movement or static case."""
-    rot = summary["slow-abduction-rotation"]
-    st = summary["static_45deg"]
-    d95 = summary.get("load_distance_for_paper_2kg_m")
-    return {
-        "slow-abduction": "unstated BW (750 N) and rhythm; shape matches (see checks)",
-        "slow-abduction-rotation": (
-            f"{rot['n_infeasible']} frames above"
-            f" {_fmt(rot.get('infeasible_elevation_range_deg', [None])[0], 0)} deg are infeasible"
-            " here (external rotation at high elevation needs more IS/AD than F_max allows); the"
-            " paper reports no such frames"
-            if rot["n_infeasible"]
-            else "see sensitivity"
-        ),
-        "fast-abduction": "same model; the maximum again near 80-90 deg",
-        "invivo-abduction": "our substitute curve, not the unpublished recording",
-        "static_no_load": "unstated BW and rhythm (see sensitivity)",
-        "static_load": (
-            f"unstated load distance: {_fmt(st['load_distance_m'], 2)} m here; the paper's value"
-            f" corresponds to {_fmt(d95, 2)} m"
-        ),
-    }

@@ -9,9 +9,11 @@ The computations live in :mod:`~shoulder_pin.paper.cases`, :mod:`~shoulder_pin.p
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 import logging
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -26,17 +28,20 @@ from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.plausibility import parameter_warnings
+from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.cases import (
-    MOVEMENTS,
+    MOVEMENT_NAMES,
+    cases_45,
+    headlines,
+    invivo_duration_study,
     literature_comparison,
     load_distance_for,
     moment_arm_crossings,
     run_movements,
-    static_45,
 )
 from shoulder_pin.paper.checks import qualitative_checks
-from shoulder_pin.paper.literature import PAPER_RESULTS, moment_arm_bands
-from shoulder_pin.paper.report import reasons_for, render_report
+from shoulder_pin.paper.literature import PAPER, moment_arm_bands
+from shoulder_pin.paper.report import render_report
 from shoulder_pin.paper.sensitivity import Progress, sensitivity
 from shoulder_pin.paper.stability import stability_study
 from shoulder_pin.results import Results
@@ -50,7 +55,7 @@ FIGURES: tuple[str, ...] = ("moment_arms.png", "forces.png", "kinematics.png")
 def output_paths(out_dir: str | Path, *, figures: bool = True) -> list[Path]:
     """Every file :func:`reproduce` writes into ``out_dir``, in the order it writes them."""
     out = Path(out_dir)
-    paths = [out / f"{name}.csv" for name in MOVEMENTS]
+    paths = [out / f"{name}.csv" for name in MOVEMENT_NAMES]
     if figures:
         paths += [out / name for name in FIGURES]
     return [*paths, out / "report.md", out / "summary.json"]
@@ -114,17 +119,17 @@ def _compute(
 ) -> dict[str, Any]:
     """The body of :func:`reproduce`, inside its open output set."""
     say = progress or (lambda msg: logger.info("%s", msg))
-    say("movements: " + ", ".join(MOVEMENTS))
+    say(f"movements: {', '.join(MOVEMENT_NAMES)} (rhythm k = {params.scapular_ratio:.4g})")
     runs = run_movements(params, n_frames)
     summary: dict[str, Any] = {
         "version": __version__,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    for name, res in runs.items():
-        summary[name] = res.summary()
-    say("static 45 deg cases")
-    summary["static_45deg"] = static_45(params)
-    summary["paper"] = PAPER_RESULTS
+    say("band edges of infeasible frames (bisection in time)")
+    summary["headlines"] = headlines(runs)
+    say("45 deg cases: the slow movement's frame and the static pose")
+    summary["cases_45"] = cases_45(params)
+    summary["paper"] = PAPER
     summary["parameters"] = {
         **params.summary(),
         "n_frames": n_frames,
@@ -135,24 +140,46 @@ def _compute(
     summary["moment_arm_crossings"] = moment_arm_crossings(params)
     summary["literature_moment_arms"] = literature_comparison(params)
     summary["qualitative"] = qualitative_checks(runs)
-    say("qualitative checks again with rhythm k = 1/2")
-    summary["qualitative_rhythm_one_half"] = qualitative_checks(
-        run_movements(params.with_overrides({"rhythm.scapular_ratio": 0.5}), n_frames)
+    other_k = other_rhythm(params.scapular_ratio)
+    say(f"qualitative checks again with the other reading of the rhythm, k = {other_k:.4g}")
+    summary["other_rhythm_k"] = other_k
+    summary["qualitative_other_rhythm"] = qualitative_checks(
+        run_movements(params.with_overrides({"rhythm.scapular_ratio": other_k}), n_frames)
     )
-    say("load distance that gives the paper's 95 % BW")
-    summary["load_distance_for_paper_2kg_m"] = load_distance_for(
-        params, PAPER_RESULTS["static_45deg"]["load_2kg_R_bw_pct"]
-    )
+    say("load distance that gives the paper's loaded 45 deg case")
+    summary["load_distance_for_paper_load_m"] = load_distance_for(params, PAPER.case_load_R_bw_pct)
+    say("in vivo stand-in: headline against its duration")
+    summary["invivo_durations"] = invivo_duration_study(params, n_frames)
     summary["sensitivity_frames"] = sensitivity_frames
     summary["sensitivity"] = sensitivity(params, sensitivity_frames, say)
     say("stability: off, circle, ellipse, penalty")
     summary["stability"] = stability_study(params, sensitivity_frames)
-    summary["reasons"] = reasons_for(summary)
     summary["warnings"] = parameter_warnings(params)
     summary["figures"] = list(FIGURES) if figures else []
 
     write_outputs(outputs, runs, summary, params, figures=figures, progress=say)
     return summary
+
+
+PAPER_RHYTHM_K = 0.5
+"""The rhythm the paper's Fig. 3 fixes (humerothoracic : scapulothoracic = 2 : 1)."""
+
+
+def other_rhythm(k: float) -> float:
+    """The other reading of the 2:1 rhythm: the textbook k = 1/3 against the paper's 1/2."""
+    textbook = PRESETS["textbook-rhythm"].overrides["rhythm.scapular_ratio"]
+    return textbook if abs(k - PAPER_RHYTHM_K) < 1e-9 else PAPER_RHYTHM_K
+
+
+def plain(value: Any) -> Any:
+    """Dataclasses and mappings as dicts, tuples as lists, recursively (for JSON)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    return value
 
 
 def write_outputs(
@@ -192,4 +219,4 @@ def write_outputs(
         plot_forces(runs, out(FIGURES[1]))
         plot_kinematics(runs, out(FIGURES[2]))
     atomic_write_text(out("report.md"), render_report(summary))
-    atomic_write_text(out("summary.json"), json.dumps(jsonable(summary), indent=2) + "\n")
+    atomic_write_text(out("summary.json"), json.dumps(jsonable(plain(summary)), indent=2) + "\n")

@@ -7,12 +7,17 @@ from collections.abc import Callable
 from typing import Any
 
 from shoulder_pin.model.parameters import ModelParameters
-from shoulder_pin.paper.cases import moment_arm_crossings, run_movements, static_45
+from shoulder_pin.model.presets import PRESETS
+from shoulder_pin.paper.cases import cases_45, headlines, moment_arm_crossings, run_movements
 
 Progress = Callable[[str], None]
 
 SENSITIVITY: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
-    ("rhythm k", "rhythm.scapular_ratio", (1.0 / 3.0, 0.5)),
+    (
+        "rhythm k",
+        "rhythm.scapular_ratio",
+        (0.5, PRESETS["textbook-rhythm"].overrides["rhythm.scapular_ratio"]),
+    ),
     ("cost weighting E", "recruitment.cost_weighting", ("stress", "force_per_pcsa", "force")),
     ("force side in Eq. 18", "reaction.force_side", ("origin", "insertion")),
     ("body weight [N]", "body.weight_N", (700.0, 750.0, 800.0)),
@@ -23,16 +28,20 @@ SENSITIVITY: tuple[tuple[str, str, tuple[Any, ...]], ...] = (
 
 
 def _headline(params: ModelParameters, n_frames: int) -> dict[str, Any]:
-    runs = run_movements(params, n_frames)
+    """One row of the table: headline numbers from solved frames and band edges only.
+
+    Each movement's maximum over its feasible part, its infeasible frames, the 45 deg cases (the
+    slow movement's frame) and the AD/PD crossings.
+    """
     row: dict[str, Any] = {}
-    for name, res in runs.items():
-        s = res.summary()
-        row[f"{name}.max_R_bw_pct"] = s["max_R_bw_pct"]
-        row[f"{name}.n_infeasible"] = s["n_infeasible"]
-    st = static_45(params)
-    row["static_45deg.no_load_R_bw_pct"] = st["no_load_R_bw_pct"]
-    row["static_45deg.load_2kg_R_bw_pct"] = st["load_2kg_R_bw_pct"]
-    row.update(moment_arm_crossings(params))
+    for name, h in headlines(run_movements(params, n_frames)).items():
+        row[f"{name}.max_R_bw_pct"] = h.max_R_bw_pct
+        row[f"{name}.n_infeasible"] = h.summary.n_infeasible
+    no_load, load = cases_45(params)
+    row["case_45.no_load_R_bw_pct"] = no_load.moving_R_bw_pct
+    row["case_45.load_R_bw_pct"] = load.moving_R_bw_pct
+    for c in moment_arm_crossings(params):
+        row[f"{c.muscle}_elevating_from_deg"] = c.elevation_deg
     return row
 
 

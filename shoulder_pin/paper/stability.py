@@ -45,11 +45,11 @@ def _mode_numbers(res: Results, off: Results) -> dict[str, Any]:
     s = res.summary()
     glen = res.glenoid
     return {
-        "max_R_bw_pct_solved": s["max_R_bw_pct_solved"],
+        "max_R_bw_pct_solved": s.max_R_bw_pct_solved,
         "n_frames": res.n_frames,
-        "n_solved": s["n_solved"],
-        "n_infeasible": s["n_infeasible"],
-        "n_unstable": s["n_unstable"],
+        "n_solved": s.n_solved,
+        "n_infeasible": s.n_infeasible,
+        "n_unstable": s.n_unstable,
         "peak_force_N": peak,
         "mean_force_change_N": mean_change,
         "rotator_cuff_muscles": cuff,

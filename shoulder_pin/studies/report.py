@@ -18,7 +18,7 @@ import numpy as np
 
 from shoulder_pin.io.atomic import atomic_write_text
 from shoulder_pin.io.cells import jsonable
-from shoulder_pin.paper.literature import PAPER_RESULTS
+from shoulder_pin.paper.literature import PAPER
 from shoulder_pin.studies.design import salib_problem
 from shoulder_pin.studies.worker import Plan, metric_names, nominal
 
@@ -107,7 +107,7 @@ def summarize(plan: Plan, u: np.ndarray, samples, curves) -> dict[str, Any]:
             "fraction_with_infeasible_frames": float(np.mean(n_inf[valid] > 0))
             if valid.any()
             else None,
-            "paper_max_R_bw_pct": PAPER_RESULTS.get(mov.name or "", {}).get("max_R_bw_pct"),
+            "paper_max_R_bw_pct": PAPER.max_R_bw_pct.get(mov.name or ""),
             "grid_deg": grid,
             "R_bw_pct_quantiles": {
                 str(q): np.quantile(R[ok], q, axis=0) if ok.any() else None for q in QUANTILES
