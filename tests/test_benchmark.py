@@ -6,6 +6,8 @@ import numpy as np
 
 from shoulder_pin.bench.benchmark import compare
 from shoulder_pin.bench.naive import analyze_naive
+from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze, analyze_chunks, analyze_to_csv, motion_slice
 from shoulder_pin.solve.recruitment import RecruitmentOptions
@@ -17,8 +19,13 @@ def _motion():
     return builtin_motion("slow-abduction-rotation", 3000)
 
 
-def test_batched_equals_naive_forces_and_statuses(params, arm):
-    """Batched and per-frame pipelines give the same forces (1e-6 N) and the same statuses."""
+def test_batched_equals_naive_forces_and_statuses(params):
+    """Batched and per-frame pipelines give the same forces (1e-6 N) and the same statuses.
+
+    With the textbook rhythm (k = 1/3) this part of the movement has infeasible frames too.
+    """
+    params = params.with_overrides(PRESETS["textbook-rhythm"].overrides)
+    arm = ArmModel(params)
     part = motion_slice(_motion(), 2400, 2700)
     res = analyze(part, params, arm=arm)
     ref = analyze_naive(part, params, arm=arm)

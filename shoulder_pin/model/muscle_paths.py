@@ -1,7 +1,7 @@
 """Muscle paths: origins on the scapula (with the rhythm), insertions on the humerus, wrapping.
 
 The scapula carries the origins and turns about the fixed x axis through the joint centre by
-k * theta (rhythm k, ``rhythm.scapular_ratio``; k = 1/3 for glenohumeral : scapulothoracic = 2 : 1),
+k * theta (rhythm k, ``rhythm.scapular_ratio``; k = 1/2 by default, see the parameter file),
 theta staying the thoraco-humeral angle. The humerus carries the insertions, R = Ry Rx Ry (q).
 Each muscle wraps over its sphere (see :mod:`shoulder_pin.model.wrapping`); the sphere belongs to
 the humerus and is centred on the joint centre unless the file gives ``wrap_centre_mm``. Everything
