@@ -35,7 +35,9 @@ SCHEMA = (
 def test_moment_arms_command(tmp_path, capsys):
     """moment-arms writes the sweep CSV (elevation + 18 W columns, paper's sign) and the figure."""
     assert main(["moment-arms", "--out", str(tmp_path), "--step", "5"]) == 0
-    cols, _ = read_table_csv(tmp_path / "moment_arms.csv")
+    cols, meta = read_table_csv(tmp_path / "moment_arms.csv")
+    assert float(meta["rhythm.scapular_ratio"]) == 0.5  # the file states the rhythm it used
+    assert "parameters" in meta
     assert list(cols) == ["elevation_deg"] + [f"W_{r}_{m}_mm" for r in ROWS for m in MUSCLE_NAMES]
     assert cols["elevation_deg"][0] == 0 and cols["elevation_deg"][-1] == 180
     assert np.all(cols["W_theta_MD_mm"] < 0)  # MD elevates: negative theta row

@@ -23,13 +23,14 @@ import pytest
 pytest.importorskip("meshcat")
 
 from shoulder_pin import cli
-from shoulder_pin.errors import OutputExistsError
+from shoulder_pin.errors import OutputExistsError, ParameterError
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
+from shoulder_pin.viz.scene import ARROW_HEAD_M
 from shoulder_pin.viz.viewer import (
     COLOUR_STOPS,
     DISPLAY_ROTATION,
@@ -477,3 +478,20 @@ def test_the_glenoid_point_is_green_inside_the_border_and_red_outside(params):
     rim = rim_points_at_rest(params)
     G0 = params_glenoid_frame(params, np.zeros((1, 3)))[0]
     assert np.allclose(rim @ G0[:, 2], -d)
+@pytest.mark.parametrize("pct_bw", [0.5, 5.0, 30.0, 150.0])
+def test_reaction_arrow_is_one_mm_per_percent_bw_at_every_size(offline, params, pct_bw) -> None:
+    """The arrow's tip is at 1 mm per % BW, also below the cone's full 12 mm (scaled down)."""
+    R = np.array([0.3, -0.9, 0.1])
+    R *= pct_bw / 100.0 * params.body_weight_N / np.linalg.norm(R)
+    offline.show_pose(np.radians([0.0, -60.0, 0.0]), None, R)
+    head = offline.scene()["/meshcat/shoulder/reaction/head"]["transform"]
+    tip = head[1, 3] + 0.5 * ARROW_HEAD_M * head[1, 1]  # cone centred on its node, scaled
+    assert tip == pytest.approx(REACTION_SCALE_M_PER_PCT_BW * pct_bw, rel=1e-9)
+
+
+def test_results_of_other_parameters_are_refused(offline, params) -> None:
+    """Results computed with another rhythm are not drawn with this viewer's geometry."""
+    other = params.with_overrides({"rhythm.scapular_ratio": 0.2})
+    res = analyze(builtin_motion("slow-abduction", 5), other)
+    with pytest.raises(ParameterError, match=r"rhythm\.scapular_ratio"):
+        offline.show_frame(res, 2)

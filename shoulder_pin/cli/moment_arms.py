@@ -50,11 +50,27 @@ def run(args: argparse.Namespace) -> int:
     for r, row in enumerate(ROWS):
         for m, name in enumerate(params.muscle_names):
             cols[f"W_{row}_{name}_mm"] = 1e3 * W[:, r, m]
-    write_table_csv(csv_path, cols, force=args.force)
-    print(f"wrote {csv_path}")
+    metadata = {
+        "sweep": "scapular-plane abduction, phi = psi = 0, elevation = -theta",
+        "rhythm.scapular_ratio": params.scapular_ratio,
+        "parameters_source": params.source,
+        "parameters": params.summary(),
+    }
+    write_table_csv(csv_path, cols, metadata=metadata, force=args.force)
+    print(f"wrote {csv_path} (rhythm k = {params.scapular_ratio:.4g})")
     if plot_moment_arms is None:
         print("matplotlib is not installed: no figure (pip install 'shoulder-pin[plots]')")
         return 0
-    plot_moment_arms(elevation, W, params.muscle_names, png, force=args.force)
+    from shoulder_pin.paper.literature import moment_arm_bands
+
+    plot_moment_arms(
+        elevation,
+        W,
+        params.muscle_names,
+        png,
+        literature=moment_arm_bands(),
+        scapular_ratio=params.scapular_ratio,
+        force=args.force,
+    )
     print(f"wrote {png}")
     return 0

@@ -154,9 +154,12 @@ ROTATION_AMPLITUDE_RAD = math.pi / 8.0
 MAX_ELEVATION_DEG = 150.0
 """Where the paper's movements stop [deg] (section 2.5)."""
 INVIVO_DURATION_S = 1.0
-"""Duration of our in vivo stand-in [s]: the paper gives only "about that of the fast movement"
-(0.73 s to 150 deg with T = 2 s). The reproduction report tabulates the headline number against
-this duration; see :func:`shoulder_pin.paper.cases.invivo_duration_study`."""
+"""Duration of our in vivo stand-in [s]. The paper gives only "about that of the fast movement"
+(0.73 s to 150 deg with T = 2 s). A minimum-jerk rise in 0.73 s needs more moment than the muscles
+can give at its start (23 of 100 frames infeasible with the packaged parameters), and the paper
+reports no infeasible frame; 1 s is the shortest duration we tabulate that is feasible on every
+frame (``reproduce`` tabulates the headline against the duration, see
+:func:`shoulder_pin.paper.cases.invivo_duration_study`)."""
 
 
 @dataclasses.dataclass(frozen=True)

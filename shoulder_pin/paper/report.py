@@ -263,6 +263,16 @@ def render_report(summary: dict[str, Any]) -> str:
             f"| {d:g} | {_fmt(h.max_R_bw_pct)} | {_fmt(h.elevation_at_max_deg, 0)} |"
             f" {h.summary.n_infeasible} of {h.summary.n_frames} |"
         )
+    feasible = [d for d, h in summary["invivo_durations"] if h.summary.n_infeasible == 0]
+    lines += [
+        "",
+        (
+            f"The shortest tabulated duration feasible on every frame: {min(feasible):g} s"
+            f" (the stand-in's is {INVIVO_DURATION_S:g} s)."
+            if feasible
+            else "No tabulated duration is feasible on every frame with these parameters."
+        ),
+    ]
     d95 = summary.get("load_distance_for_paper_load_m")
     dist = p["load.distance_m"]
     bw = p["body.weight_N"]

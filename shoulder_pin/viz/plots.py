@@ -115,8 +115,9 @@ def plot_moment_arms(
         path: the PNG to write; None returns the Figure.
         literature: optional cadaveric data, columns ``muscle``, ``angle_deg`` (glenohumeral),
             ``low_mm``, ``high_mm`` (abductor positive), drawn on the elevation panel.
-        scapular_ratio: rhythm k, to convert the literature's glenohumeral angle to thoraco-humeral
-            elevation (elevation = angle / (1 - k)); needed with ``literature``.
+        scapular_ratio: rhythm k the moment arms were computed with, stated in the title and used
+            to convert the literature's glenohumeral angle to thoraco-humeral elevation
+            (elevation = angle / (1 - k)); needed with ``literature``.
         force: overwrite an existing file.
     """
     fig = Figure(figsize=(13, 4.2))
@@ -151,7 +152,10 @@ def plot_moment_arms(
             va="bottom",
         )
     axes[2].legend(loc="best", fontsize=8, ncol=1 + (len(names) - 1) // 8)
-    fig.suptitle("Muscle moment arms in scapular-plane abduction (cf. Fig. 3 of the paper)")
+    rhythm = "" if scapular_ratio is None else f", rhythm k = {scapular_ratio:.4g}"
+    fig.suptitle(
+        f"Muscle moment arms in scapular-plane abduction (cf. Fig. 3 of the paper){rhythm}"
+    )
     fig.tight_layout()
     return _save(fig, path, force)
 

@@ -61,6 +61,8 @@ COLOUR_STOPS: tuple[tuple[float, tuple[float, float, float]], ...] = (
 """Muscle colour map: (force [% F_max], RGB in [0, 1]) stops, linear in between, clipped."""
 
 REACTION_SCALE_M_PER_PCT_BW = 1e-3
+ARROW_HEAD_M = 0.012
+"""Length of the reaction arrow's cone at full size [m]."""
 """Length of the reaction arrow per % body weight [m / % BW]."""
 
 REACTION_COLOUR = 0x1F5FD0
@@ -271,7 +273,7 @@ def build_scene(vis: meshcat.Visualizer, params: ModelParameters, arm: ArmModel)
         mg.Cylinder(1.0, 0.003), mg.MeshLambertMaterial(color=REACTION_COLOUR)
     )
     root["reaction"]["head"].set_object(
-        mg.Cylinder(0.012, radiusTop=0.0, radiusBottom=0.007),
+        mg.Cylinder(ARROW_HEAD_M, radiusTop=0.0, radiusBottom=0.007),
         mg.MeshLambertMaterial(color=REACTION_COLOUR),
     )
     root["infeasible"].set_object(
@@ -351,12 +353,15 @@ def frame_transforms(
     norm = float(np.linalg.norm(R)) if R is not None else 0.0
     visible = R is not None and norm > 0 and R_bw_pct is not None and R_bw_pct > 0
     length = REACTION_SCALE_M_PER_PCT_BW * (R_bw_pct or 0.0) if visible else 1e-3
-    head = 0.012
-    shaft = max(length - head, 1e-6)
+    # The cone is ARROW_HEAD_M long, or 40 % of a shorter arrow (scaled down whole): the tip is
+    # always at 1 mm per % BW.
+    head = min(ARROW_HEAD_M, 0.4 * length)
+    shaft = max(length - head, 1e-9)
     u = R / norm if visible and R is not None else np.array([0.0, 1.0, 0.0])
     yield "reaction", homogeneous(_rotation_y_to(u)), None, visible
     yield "reaction/shaft", homogeneous(translation=[0, shaft / 2, 0]), [1.0, shaft, 1.0], True
-    yield "reaction/head", homogeneous(translation=[0, shaft + head / 2, 0]), None, True
+    s = head / ARROW_HEAD_M
+    yield "reaction/head", homogeneous(translation=[0, shaft + head / 2, 0]), [s, s, s], True
     yield "infeasible", np.eye(4), None, infeasible
     yield from glenoid_point_transforms(params, q, R)
 

@@ -23,6 +23,7 @@ import numpy as np
 import zmq
 from meshcat.animation import Animation
 
+from shoulder_pin.errors import ParameterError
 from shoulder_pin.io.atomic import atomic_write_text
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.muscle_paths import muscle_paths
@@ -216,14 +217,31 @@ class ShoulderViewer:
         self._draw(q, points, pct, R, bw)
         set_readout(self.root, [readout_row(None, q, bw, "pose", label_points(points))])
 
+    def _check_params(self, results: Results) -> None:
+        """Refuse results computed with a geometry other than the one this viewer draws."""
+        mine, theirs = self.params.summary(), results.params.summary()
+        drawn = ("rhythm.", "muscles.", "arm.com_distance_m")
+        keys = sorted(set(mine) | set(theirs))
+        differ = [k for k in keys if k.startswith(drawn) and mine.get(k) != theirs.get(k)]
+        if differ:
+            shown = ", ".join(
+                f"{k} ({mine.get(k)!r} here, {theirs.get(k)!r} there)" for k in differ[:3]
+            )
+            raise ParameterError(
+                f"results of {results.motion.name!r} were computed with other parameters than this"
+                f" viewer draws: {shown}{', ...' if len(differ) > 3 else ''}; open the viewer"
+                " with the results' parameters: ShoulderViewer(results.params)"
+            )
+
     def _points(self, results: Results) -> np.ndarray:
         """Polylines of every frame of a motion, continuous as in the analysis, (n, m, k, 3).
 
         A new analysis also frames the camera on everything it will draw: the arm, the muscles
         and the reaction arrow over the whole movement.
         """
+        self._check_params(results)
         if self._paths_cache is None or self._paths_cache[0] is not results:
-            paths = muscle_paths(self.params, results.motion.q, continuous=True)
+            paths = muscle_paths(results.params, results.motion.q, continuous=True)
             self._paths_cache = (results, paths.points(N_ARC))
             self.frame_motion(results)
         return self._paths_cache[1]
@@ -243,7 +261,12 @@ class ShoulderViewer:
         return self._points(results)[k]
 
     def show_frame(self, results: Results, k: int) -> None:
-        """Draw frame k of an analysis: pose, muscle colours by % F_max, the reaction arrow."""
+        """Draw frame k of an analysis: pose, muscle colours by % F_max, the reaction arrow.
+
+        Raises:
+            ParameterError: the results were computed with another geometry (rhythm, muscles)
+                than this viewer's parameters.
+        """
         n = results.n_frames
         if not -n <= k < n:
             raise IndexError(f"frame {k}: the motion has {n} frames")
