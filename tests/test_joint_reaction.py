@@ -61,7 +61,7 @@ def test_angular_momentum_balance_about_the_joint(fast):
     """
     _, lhs, moment = _newton_euler(fast)
     solved = fast.status == "solved"
-    assert solved.sum() >= 40
+    assert solved.sum() >= fast.n_frames // 2
     assert np.max(np.abs(lhs - moment)[solved]) < 1e-7
     bad = ~solved
     if bad.any():

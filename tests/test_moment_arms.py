@@ -8,6 +8,7 @@ from reference import sweep
 
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.muscle_paths import muscle_paths
+from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion
 
 ELEV = np.arange(0.0, 180.0 + 1e-9, 1.0)
@@ -146,7 +147,12 @@ def test_rhythm_one_half_puts_the_crossings_where_the_paper_reports(params):
 
 @pytest.mark.parametrize("row", [0, 2])
 def test_plane_and_rotation_rows_ad_pd_and_sc_is_are_antagonists(params, row):
-    """In the phi and psi rows MD and SS are zero; AD vs PD and SC vs IS have opposite signs."""
+    """In the phi and psi rows MD and SS are zero; AD vs PD and SC vs IS have opposite signs.
+
+    With the textbook rhythm (k = 1/3) over 0-150 deg; with k = 1/2 SC and IS stop being
+    antagonists in the phi row near the end of the range (the scapula has turned further).
+    """
+    params = params.with_overrides(PRESETS["textbook-rhythm"].overrides)
     W = _w(params, ELEV[(ELEV > 0) & (ELEV <= 150)])[:, row, :]
     n = params.muscle_names
     assert np.max(np.abs(W[:, [n.index("MD"), n.index("SS")]])) < 1e-15

@@ -41,12 +41,12 @@ def test_anatomy_of_the_mapping(params: ModelParameters):
 
 
 def test_units_are_si(params: ModelParameters):
-    """PCSA in m^2, F_max = 40 N/cm^2 x PCSA, mass = 37.5 N / g, BW = 750 N, k = 1/3."""
+    """PCSA in m^2, F_max = 40 N/cm^2 x PCSA, mass = 37.5 N / g, BW = 750 N, k = 1/2."""
     assert params.pcsa_m2 == pytest.approx([10e-4, 10e-4, 10e-4, 5e-4, 15e-4, 15e-4])
     assert params.f_max_N == pytest.approx([400, 400, 400, 200, 600, 600])
     assert params.arm_mass_kg * params.gravity_mps2 == pytest.approx(37.5)
     assert params.body_weight_N == 750.0
-    assert params.scapular_ratio == pytest.approx(1 / 3)
+    assert params.scapular_ratio == pytest.approx(1 / 2)
     assert params.muscle_names == MUSCLE_NAMES
 
 
@@ -62,12 +62,12 @@ def test_cost_weightings(params: ModelParameters):
 
 def test_overrides_change_only_their_key(params: ModelParameters):
     """with_overrides changes the named key, revalidates, and leaves the original untouched."""
-    new = params.with_overrides({"rhythm.scapular_ratio": 0.5, "muscles.MD.pcsa_cm2": 12.0})
-    assert new.scapular_ratio == 0.5
+    new = params.with_overrides({"rhythm.scapular_ratio": 0.4, "muscles.MD.pcsa_cm2": 12.0})
+    assert new.scapular_ratio == 0.4
     assert new.pcsa_m2[0] == pytest.approx(12e-4)
-    assert params.scapular_ratio == pytest.approx(1 / 3)
+    assert params.scapular_ratio == pytest.approx(1 / 2)
     assert params.pcsa_m2[0] == pytest.approx(10e-4)
-    assert new.summary()["rhythm.scapular_ratio"] == 0.5
+    assert new.summary()["rhythm.scapular_ratio"] == 0.4
 
 
 def test_arrays_are_read_only(params: ModelParameters):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from reference import assert_matches_reference, reference_qp
 
+from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.movements import BUILTIN_MOTIONS, builtin_motion, static_pose
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.solve.recruitment import INFEASIBLE, SOLVED, recruit, weighted_pseudo_inverse
@@ -175,6 +176,7 @@ def test_degenerate_frames_are_exact(params):
     The deltoid heads share one insertion, so the active muscles' moments span only a plane and
     the multipliers are not unique; those frames still equal the direct QP to 1e-6 N.
     """
+    params = params.with_overrides(PRESETS["textbook-rhythm"].overrides)  # k = 1/3: frames >100 deg
     res = analyze(builtin_motion("slow-abduction", 400), params)
     n = params.muscle_names
     e = res.motion.elevation_deg()

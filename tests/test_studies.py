@@ -173,8 +173,8 @@ def test_the_tables_hold_every_sample_and_count_infeasible_frames(serial):
     }
     res = analyze(builtin_motion("slow-abduction-rotation", 30), spec.params.with_overrides(over))
     s = res.summary()
-    assert row["slow-abduction-rotation/peak_R_bw_pct"] == s["max_R_bw_pct"]
-    assert row["slow-abduction-rotation/n_infeasible"] == s["n_infeasible"]
+    assert row["slow-abduction-rotation/peak_R_bw_pct"] == s.max_R_bw_pct
+    assert row["slow-abduction-rotation/n_infeasible"] == s.n_infeasible
     n_inf = samples["slow-abduction-rotation/n_infeasible"]
     mov = summary["movements"]["slow-abduction-rotation"]
     assert mov["samples_with_infeasible_frames"] == int((n_inf > 0).sum())
