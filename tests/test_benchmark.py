@@ -36,8 +36,13 @@ def test_batched_equals_naive_forces_and_statuses(params):
     assert np.max(np.abs(res.R - ref.R)) < 1e-5
 
 
-def test_piqp_path_agrees_with_the_default_path(params, arm):
-    """solver='piqp' (PIQP on every QP frame) gives the default path's forces and statuses."""
+def test_piqp_path_agrees_with_the_default_path(params):
+    """solver='piqp' (PIQP on every QP frame) gives the default path's forces and statuses.
+
+    With the textbook rhythm (k = 1/3), where this part of the movement needs the QP.
+    """
+    params = params.with_overrides(PRESETS["textbook-rhythm"].overrides)
+    arm = ArmModel(params)
     part = motion_slice(_motion(), 2400, 2700)
     a = analyze(part, params, arm=arm)
     b = analyze(part, params, arm=arm, options=RecruitmentOptions(solver="piqp"))
