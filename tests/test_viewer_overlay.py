@@ -20,6 +20,7 @@ import pytest
 pytest.importorskip("meshcat")
 
 from shoulder_pin.model.motion import elevation_deg
+from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import analyze
 from shoulder_pin.results import Results
@@ -43,6 +44,12 @@ CHROMIUM_FLAGS = (
     "--window-size=1000,700",
     "--virtual-time-budget=3000",
 )
+
+
+@pytest.fixture(scope="module")
+def params(params):
+    """The textbook rhythm (k = 1/3), where the rotation movement has infeasible frames."""
+    return params.with_overrides(PRESETS["textbook-rhythm"].overrides)
 
 
 @pytest.fixture(scope="module")
