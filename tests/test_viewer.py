@@ -478,6 +478,8 @@ def test_the_glenoid_point_is_green_inside_the_border_and_red_outside(params):
     rim = rim_points_at_rest(params)
     G0 = params_glenoid_frame(params, np.zeros((1, 3)))[0]
     assert np.allclose(rim @ G0[:, 2], -d)
+
+
 @pytest.mark.parametrize("pct_bw", [0.5, 5.0, 30.0, 150.0])
 def test_reaction_arrow_is_one_mm_per_percent_bw_at_every_size(offline, params, pct_bw) -> None:
     """The arrow's tip is at 1 mm per % BW, also below the cone's full 12 mm (scaled down)."""
