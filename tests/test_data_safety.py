@@ -346,14 +346,25 @@ def test_a_single_elevation_is_not_written_as_a_range() -> None:
     """Infeasible frames all at one elevation read 'elevation 150 deg', not '150-150 deg'."""
     from shoulder_pin.cli.messages import report_infeasible
 
-    summary = {
-        "n_infeasible": 1,
-        "n_failed": 0,
-        "n_frames": 3,
-        "infeasible_elevation_range_deg": [150.0, 150.2],
-        "infeasible_frames": [[2, 2]],
-        "max_residual_Nm": 0.7,
-    }
+    from shoulder_pin.results import Summary
+
+    summary = Summary(
+        max_R_bw_pct=100.0,
+        elevation_at_max_deg=150.0,
+        time_at_max_s=1.0,
+        max_R_on_infeasible_frame=True,
+        n_frames=3,
+        n_solved=2,
+        n_infeasible=1,
+        n_failed=0,
+        n_qp=0,
+        max_residual_Nm=0.7,
+        max_R_bw_pct_solved=90.0,
+        elevation_at_max_solved_deg=149.0,
+        infeasible_elevation_range_deg=(150.0, 150.2),
+        infeasible_frames=((2, 2),),
+        failed_frames=(),
+    )
     with pytest.MonkeyPatch.context() as mp:
         lines: list[str] = []
         mp.setattr("shoulder_pin.cli.messages.warn", lines.append)
