@@ -25,8 +25,9 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin.errors import MotionError, ParameterError
-from shoulder_pin.io.atomic import atomic_writer
+from shoulder_pin.io.atomic import atomic_writer, check_targets
 from shoulder_pin.io.csv_table import CsvTableStream
+from shoulder_pin.io.sidecar import sidecar_path, write_sidecar
 from shoulder_pin.io.storage import StoTableStream
 from shoulder_pin.model.arm import ArmDynamics, ArmModel
 from shoulder_pin.model.external_loads import ExternalLoad, spatial_forces
@@ -382,8 +383,8 @@ def analyze_to_files(
         sto_path: also write the table as an OpenSim Storage file (radians; ``status`` as codes).
         chunk_frames: frames analyzed and written at a time.
         force: overwrite existing files.
-        metadata: the files' metadata (e.g. :func:`~shoulder_pin.results.run_metadata`); none
-            written if None.
+        metadata: the files' metadata (e.g. :func:`~shoulder_pin.results.run_metadata`), written
+            to the JSON file beside each table (``<table>.json``); none written if None.
         progress: called as ``progress(done, total)`` [frames] after each chunk.
         **kwargs: passed to :func:`analyze_chunks` (formulation, arm, options, ...).
 
@@ -393,10 +394,11 @@ def analyze_to_files(
     params = params if params is not None else load_parameters()
     keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
     n_qp = 0
+    tables = [csv_path, *([sto_path] if sto_path is not None else [])]
+    if metadata is not None:
+        check_targets([*tables, *(sidecar_path(t) for t in tables)], force=force)
     with contextlib.ExitStack() as stack:
-        table = CsvTableStream(
-            stack.enter_context(atomic_writer(Path(csv_path), force=force)), metadata=metadata
-        )
+        table = CsvTableStream(stack.enter_context(atomic_writer(Path(csv_path), force=force)))
         sto = None
         if sto_path is not None:
             sto = StoTableStream(
@@ -406,6 +408,7 @@ def analyze_to_files(
                 n_rows=motion.n_frames,
                 metadata=metadata,
                 levels=TEXT_COLUMN_VALUES,
+                sidecar_name=sidecar_path(sto_path).name,
             )
         done = 0
         for res in analyze_chunks(motion, params, chunk_frames=chunk_frames, **kwargs):
@@ -423,6 +426,9 @@ def analyze_to_files(
             del res, cols
             if progress is not None:
                 progress(done, motion.n_frames)
+    if metadata is not None:  # the full provenance beside each table
+        for table_path in tables:
+            write_sidecar(table_path, metadata, TEXT_COLUMN_VALUES, force=force)
     joined = {k: np.concatenate(v) for k, v in keep.items()}
     return summarize(
         joined["R"], joined["elev"], joined["time"], joined["status"], joined["res"], n_qp

@@ -9,6 +9,8 @@ the frame (``solved`` or ``infeasible``; see :mod:`shoulder_pin.solve.recruitmen
 from __future__ import annotations
 
 import dataclasses
+import os
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -181,11 +183,88 @@ class Results:
                 cols[f"tau_{joint}_Nm"] = self.tau_elbow[:, j]
         return cols
 
-    def to_dataframe(self) -> pd.DataFrame:
-        """The table of :meth:`columns` as a pandas DataFrame (needs the ``pandas`` extra)."""
+    def to_dataframe(self, long: bool = False) -> pd.DataFrame:
+        """The results as a pandas DataFrame (needs the ``pandas`` extra).
+
+        Args:
+            long: False: the wide table of :meth:`columns` (one row per frame). True: a tidy table,
+                one row per frame and muscle, with ``frame``, ``time_s``, ``elevation_deg``,
+                ``status``, ``R_bw_pct``, ``muscle`` and the muscle's ``F_N``, ``F_pct_max``,
+                ``L_mm``, ``W_phi_mm``, ``W_theta_mm``, ``W_psi_mm``, ``wrapped``.
+
+        Returns:
+            The DataFrame, units in the column names; ``attrs["metadata"]`` holds the provenance
+            (:meth:`metadata`) and ``attrs["codes"]`` the values of the text columns.
+        """
         import pandas as pd
 
-        return pd.DataFrame(self.columns())
+        if not long:
+            df = pd.DataFrame(self.columns())
+        else:
+            n, m = self.n_frames, self.params.n_muscles
+            per_frame = {
+                "frame": np.arange(n),
+                "time_s": self.motion.time_s,
+                "elevation_deg": self.motion.elevation_deg(),
+                "status": self.status.astype(str),
+                "R_bw_pct": self.R_bw_pct,
+            }
+            df = pd.DataFrame({k: np.repeat(v, m) for k, v in per_frame.items()})
+            df["muscle"] = np.tile(np.array(self.params.muscle_names), n)
+            df["F_N"] = self.F.reshape(-1)
+            df["F_pct_max"] = self.F_pct_max.reshape(-1)
+            df["L_mm"] = 1e3 * self.lengths_m.reshape(-1)
+            for r, row in enumerate(ROWS):
+                df[f"W_{row}_mm"] = 1e3 * self.W[:, r, :].reshape(-1)
+            df["wrapped"] = self.wrapped.reshape(-1).astype(bool)
+        df.attrs["metadata"] = self.metadata()
+        df.attrs["codes"] = {k: list(v) for k, v in TEXT_COLUMN_VALUES.items()}
+        return df
+
+    def to_csv(self, path: str | os.PathLike[str], *, force: bool = False) -> Path:
+        """Write :meth:`columns` as a plain CSV, the provenance in ``<path>.json`` beside it.
+
+        ``pandas.read_csv(path)`` reads it with default options; the numbers are exact (repr).
+
+        Raises:
+            OutputExistsError: a file exists and ``force`` is False (nothing written).
+        """
+        from shoulder_pin.io.csv_table import write_table_csv
+
+        return write_table_csv(
+            path, self.columns(), metadata=self.metadata(), codes=TEXT_COLUMN_VALUES, force=force
+        )
+
+    def to_sto(self, path: str | os.PathLike[str], *, force: bool = False) -> Path:
+        """Write :meth:`columns` as an OpenSim Storage file (radians), provenance in ``.json``.
+
+        Text columns become ``X_code`` columns with the fixed codes of
+        :data:`TEXT_COLUMN_VALUES` (the same in every file); OpenSim reads every header value back
+        unchanged; the full provenance is in ``<path>.json``.
+
+        Raises:
+            OutputExistsError: a file exists and ``force`` is False (nothing written).
+        """
+        from shoulder_pin.io.storage import write_sto
+
+        return write_sto(
+            path,
+            self.columns(),
+            name=Path(path).stem,
+            in_degrees=False,
+            metadata=self.metadata(),
+            levels=TEXT_COLUMN_VALUES,
+            force=force,
+        )
+
+    def __repr__(self) -> str:
+        s = self.summary()
+        return (
+            f"Results(motion={self.motion.name!r}, frames={self.n_frames},"
+            f" muscles={list(self.params.muscle_names)}, solved={s['n_solved']},"
+            f" infeasible={s['n_infeasible']}, failed={s['n_failed']},"
+            f" max_R={s['max_R_bw_pct']:.1f} % BW at {s['elevation_at_max_deg']:.0f} deg)"
+        )
 
     @property
     def unstable(self) -> np.ndarray:

@@ -95,7 +95,8 @@ def test_simulating_a_recording_in_its_own_directory_keeps_it(tmp_path, capsys, 
     assert main(argv) == 0  # again, over its own results
     after = _checksums(tmp_path)
     assert after[trial.name] == before[trial.name]
-    assert sorted(after) == sorted([trial.name, "trial.results.csv", "trial.results.sto"])
+    results = ["trial.results.csv", "trial.results.sto"]
+    assert sorted(after) == sorted([*before, *results, *(f"{r}.json" for r in results)])
     cols, _ = read_table_csv(tmp_path / "trial.results.csv")
     assert cols["time_s"].size == 40
     assert "wrote" in capsys.readouterr().out
@@ -129,7 +130,8 @@ def _run_files(out: Path) -> tuple[float, float]:
     assert cols["time_s"].size == FRAMES
     sto, header = read_sto_table(out / "slow-abduction.results.sto")
     assert sto["time"].size == FRAMES
-    sto_params = json.loads(header["parameters"])
+    assert header["metadata_file"] == "slow-abduction.results.sto.json"
+    sto_params = json.loads((out / header["metadata_file"]).read_text())["metadata"]["parameters"]
     return meta["parameters"]["load.mass_kg"], sto_params["load.mass_kg"]
 
 
@@ -153,7 +155,7 @@ def test_ctrl_c_at_any_moment_leaves_the_old_files_or_the_new_ones(tmp_path, del
     if after == before:
         assert proc.returncode == 130 and "interrupted" in err
     else:
-        assert sorted(after) == sorted(before)  # the same two files, nothing stale or hidden
+        assert sorted(after) == sorted(before)  # the same files, nothing stale or hidden
         assert _run_files(out) == (1.0, 1.0)
 
 
@@ -167,7 +169,8 @@ def test_two_runs_into_one_directory_never_mix(tmp_path, capsys) -> None:
     assert code == 2 and "another shoulder-pin run is writing into this directory" in err
     assert first.wait(timeout=300) == 0
     assert _run_files(out) == (1.0, 1.0)
-    assert sorted(_checksums(out)) == ["slow-abduction.results.csv", "slow-abduction.results.sto"]
+    tables = ["slow-abduction.results.csv", "slow-abduction.results.sto"]
+    assert sorted(_checksums(out)) == sorted([*tables, *(f"{t}.json" for t in tables)])
 
 
 def test_a_read_only_output_directory_is_reported_before_computing(tmp_path, capsys) -> None:

@@ -18,6 +18,7 @@ from shoulder_pin.io.motion_files import (
     read_motion_file,
     write_motion_file,
 )
+from shoulder_pin.io.sidecar import read_sidecar
 from shoulder_pin.io.storage import read_sto_table
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.paper.movements import builtin_motion
@@ -194,8 +195,11 @@ def test_example_recording_is_what_the_generator_writes_now(tmp_path: Path) -> N
     assert list(cols_a) == list(cols_b)
     for label in cols_a:
         np.testing.assert_allclose(cols_a[label], cols_b[label], rtol=1e-13, atol=1e-12)
+    assert head_a.pop("metadata_file") == f"{shipped.name}.json"
+    assert head_b.pop("metadata_file") == "fresh.mot.json"
     assert head_a == head_b
     assert "deterministic noise" in head_a["motion_note"]
+    assert read_sidecar(shipped)["metadata"] == read_sidecar(fresh)["metadata"]
 
 
 def test_smoothing_the_example_recovers_the_underlying_curve() -> None:

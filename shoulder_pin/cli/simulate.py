@@ -70,12 +70,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def output_names(motion_name: str, *, sto: bool) -> list[str]:
-    """The files ``simulate`` writes: ``<stem>.results.csv`` (and ``.results.sto``).
+    """The files ``simulate`` writes: ``<stem>.results.csv`` (and ``.results.sto``), with JSON.
 
-    The ``.results`` part keeps them from ever being the recording they were computed from.
+    Each table has its metadata file ``<table>.json`` beside it. The ``.results`` part keeps
+    them from ever being the recording they were computed from.
     """
     stem = Path(motion_name).stem if motion_name else "motion"
-    return [f"{stem}.results.csv", *([f"{stem}.results.sto"] if sto else [])]
+    tables = [f"{stem}.results.csv", *([f"{stem}.results.sto"] if sto else [])]
+    return [*tables, *(f"{t}.json" for t in tables)]  # each table's metadata file beside it
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,4 +1,4 @@
-"""CSV tables: optional leading ``# key: value`` metadata lines, a header row, then rows.
+"""CSV tables: a header row, then rows; the metadata in the JSON file beside them.
 
 Numbers round-trip exactly (see :mod:`shoulder_pin.io.cells`); text cells are quoted only where CSV
 needs it (RFC 4180); writing is atomic (:mod:`shoulder_pin.io.atomic`).
@@ -17,15 +17,14 @@ from typing import IO, Any
 import numpy as np
 
 from shoulder_pin.errors import MotionFileError
-from shoulder_pin.io.atomic import atomic_writer
+from shoulder_pin.io.atomic import atomic_writer, check_targets
 from shoulder_pin.io.cells import (
     as_columns,
-    check_metadata_key,
     column_kind,
     decode_metadata_value,
-    encode_metadata_value,
     format_column,
 )
+from shoulder_pin.io.sidecar import read_sidecar, sidecar_path, write_sidecar
 from shoulder_pin.io.text_table import (
     TextTable,
     check_unique_labels,
@@ -83,21 +82,19 @@ _NEEDS_QUOTES = re.compile(r'[,"\r\n]|^\s|\s$|^$')
 
 
 class CsvTableStream:
-    """A CSV table written chunk by chunk into an open text file (memory bounded by the chunk).
+    """A plain CSV table written chunk by chunk into an open text file (memory bounded by chunk).
 
-    The first :meth:`write` writes the ``# key: value`` metadata lines and the header row; every
-    chunk must have the same columns, in the same order. :func:`write_table_csv` is one chunk.
+    The first :meth:`write` writes the header row; every chunk must have the same columns, in the
+    same order. :func:`write_table_csv` is one chunk. Metadata go to the JSON file beside the
+    table (:func:`~shoulder_pin.io.sidecar.write_sidecar`), never into it.
 
     Args:
         fh: the open text file (e.g. from :func:`~shoulder_pin.io.atomic.atomic_writer`).
-        metadata: written as ``# key: value`` lines before the header row (see
-            :func:`write_table_csv`).
     """
 
-    def __init__(self, fh: IO[str], *, metadata: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, fh: IO[str]) -> None:
         self._fh = fh
         self._writer = csv.writer(fh, lineterminator="\n")
-        self._metadata = dict(metadata or {})
         self.labels: list[str] | None = None
         self.n_rows = 0
 
@@ -111,9 +108,6 @@ class CsvTableStream:
         cols = as_columns(columns)
         kinds = {name: column_kind(name, v) for name, v in cols.items()}
         if self.labels is None:
-            for key, value in self._metadata.items():
-                key = check_metadata_key(key, ":")
-                self._fh.write(f"# {key}: {encode_metadata_value(value)}\n")
             self.labels = list(cols)
             self._writer.writerow(self.labels)
         elif list(cols) != self.labels:
@@ -135,9 +129,14 @@ def write_table_csv(
     columns: Mapping[str, np.ndarray],
     *,
     metadata: Mapping[str, Any] | None = None,
+    codes: Mapping[str, Any] | None = None,
     force: bool = False,
 ) -> Path:
-    """Write columns as a CSV file, with optional leading ``# key: value`` metadata lines.
+    """Write columns as a plain CSV file, and its metadata in the JSON file beside it.
+
+    The CSV is one header row and the rows, nothing else: ``pandas.read_csv``, R's ``read.csv``
+    and spreadsheets read it with no options. The metadata (and the codes of text columns) go to
+    ``<path>.json`` (:mod:`shoulder_pin.io.sidecar`).
 
     Numeric columns are written with ``repr`` (shortest exact text, see the module docstring), so
     :func:`read_table_csv` gives back the same floats; text columns (e.g. a ``status`` column of
@@ -146,9 +145,10 @@ def write_table_csv(
     Args:
         path: the file to write (parents are created).
         columns: name -> values, each shape (n,), numeric or str; written in mapping order.
-        metadata: written as ``# key: value`` lines before the header row; values are encoded with
-            :func:`encode_metadata_value` and decoded back by :func:`read_table_csv`.
-        force: overwrite an existing file.
+        metadata: written to ``<path>.json`` (none written if None); :func:`read_table_csv`
+            reads it back.
+        codes: for each text column, its possible values (recorded in the JSON file).
+        force: overwrite existing files.
 
     Returns:
         The path written.
@@ -158,10 +158,12 @@ def write_table_csv(
         ValueError: columns of different lengths, not 1-D, or of an unsupported dtype.
     """
     cols = as_columns(columns)
-    for key in metadata or {}:
-        check_metadata_key(key, ":")
+    if metadata is not None:
+        check_targets([path, sidecar_path(path)], force=force)
     with atomic_writer(path, force=force) as fh:
-        CsvTableStream(fh, metadata=metadata).write(cols)
+        CsvTableStream(fh).write(cols)
+    if metadata is not None:
+        write_sidecar(path, metadata, codes, force=force)
     return Path(path)
 
 
@@ -171,10 +173,15 @@ def read_table_csv(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray],
     Returns:
         columns: name -> values, shape (n,): float arrays where every cell parses as a number,
             str arrays otherwise.
-        metadata: the decoded ``# key: value`` lines.
+        metadata: the metadata of the JSON file beside it (:mod:`shoulder_pin.io.sidecar`), or
+            of leading ``# key: value`` lines (older files).
 
     Raises:
         MotionFileError: see :func:`parse_csv_text`.
     """
     table = parse_csv_text(path)
-    return infer_columns(table), dict(table.header)
+    meta = dict(table.header)
+    doc = read_sidecar(path)
+    if doc is not None:
+        meta.update(doc.get("metadata", {}))
+    return infer_columns(table), meta

@@ -250,6 +250,20 @@ def smooth_and_differentiate(
 # --------------------------------------------------------------------------------------------
 
 
+def state_labels(labels: Sequence[str], coordinate: str) -> list[str]:
+    """OpenSim 4 / Moco state labels of a coordinate's value (``/jointset/J/<coordinate>/value``).
+
+    Args:
+        labels: a table's column labels.
+        coordinate: a coordinate name, e.g. ``shoulder_elv``.
+    """
+    return [
+        lab
+        for lab in labels
+        if lab.startswith("/") and lab.rstrip("/").split("/")[-2:] == [coordinate, "value"]
+    ]
+
+
 def _resolve_columns(
     table: TextTable, columns: Sequence[str] | None, is_csv: bool
 ) -> tuple[list[str | None], list[str]]:
@@ -267,7 +281,7 @@ def _resolve_columns(
             resolved.append(None)
             zeroed.append(role)
             continue
-        candidates = [name]
+        candidates = [name, *state_labels(table.labels, name)]
         if is_csv and columns is None:
             candidates += [name + "_deg", name + "_rad"]
         found = next((c for c in candidates if c in table.labels), None)
@@ -291,6 +305,7 @@ def _elbow_columns(table: TextTable, is_csv: bool) -> list[str | None]:
     found: list[str | None] = []
     for name in ELBOW_COLUMNS:
         candidates = [name, name + "_deg", name + "_rad"] if is_csv else [name]
+        candidates += state_labels(table.labels, name)
         found.append(next((c for c in candidates if c in table.labels), None))
     return found
 

@@ -20,7 +20,7 @@ from typing import IO, Any
 import numpy as np
 
 from shoulder_pin.errors import MotionFileError
-from shoulder_pin.io.atomic import atomic_writer
+from shoulder_pin.io.atomic import atomic_writer, check_targets
 from shoulder_pin.io.cells import (
     as_columns,
     check_metadata_key,
@@ -28,6 +28,7 @@ from shoulder_pin.io.cells import (
     encode_metadata_value,
     format_column,
 )
+from shoulder_pin.io.sidecar import sidecar_path, write_sidecar
 from shoulder_pin.io.text_table import TextTable, check_unique_labels, read_lines, split_fields
 
 STO_RESERVED_KEYS = frozenset(
@@ -132,6 +133,22 @@ def _check_count(p: Path, header: Mapping[str, Any], key: str, actual: int, what
         )
 
 
+HEADER_VALUE_MAX_CHARS = 1000
+"""Longest metadata value written into a Storage header (longer ones stay in the JSON file)."""
+
+
+def header_safe(text: str) -> bool:
+    """Whether OpenSim reads ``key=text`` back with ``text`` unchanged (no ``=``, one line)."""
+    return (
+        "=" not in text
+        and "\n" not in text
+        and "\r" not in text
+        and text == text.strip()
+        and len(text) <= HEADER_VALUE_MAX_CHARS
+        and text.lower() != "endheader"
+    )
+
+
 def write_sto(
     path: str | os.PathLike[str],
     columns: Mapping[str, np.ndarray],
@@ -139,24 +156,31 @@ def write_sto(
     name: str,
     in_degrees: bool,
     metadata: Mapping[str, Any] | None = None,
+    levels: Mapping[str, Sequence[str]] | None = None,
     force: bool = False,
 ) -> Path:
     """Write columns as an OpenSim Storage file (``.sto``; the same layout serves ``.mot``).
 
     The time column is the one named ``time`` (or ``time_s``, written as ``time``) and comes
     first. OpenSim reads numbers only, so a text column ``X`` (e.g. ``status``) is written as a
-    numeric column ``X_code``, with the codes 0, 1, ... given to its distinct values in sorted
-    order, and the mapping in the header as ``X_codes=0:value0,1:value1``. Booleans are written
-    as 0/1.
+    numeric column ``X_code``, with the codes 0, 1, ... given to the values of ``levels[X]`` (fixed
+    codes, the same in every file; default: the column's distinct values in sorted order), and the
+    mapping in the header as ``X_codes=0:value0,1:value1``. Booleans are written as 0/1.
+
+    With ``metadata``, the full metadata go to the JSON file beside the table (``<path>.json``,
+    :mod:`shoulder_pin.io.sidecar`), and the header gets those values whose text OpenSim reads
+    back unchanged (one line, no ``=``), and ``metadata_file=<name>.json``.
 
     Args:
         path: the file to write (parents are created).
         columns: name -> values, shape (n,); labels must not contain whitespace.
         name: the table name (first header line), e.g. ``"shoulder_pin results"``.
         in_degrees: whether angular columns are in degrees (``inDegrees=yes``) or radians.
-        metadata: extra header lines ``key=value`` (encoded with :func:`encode_metadata_value`;
+        metadata: the provenance: all of it in ``<path>.json``; in the header as ``key=value``
+            lines those that OpenSim keeps intact (encoded with :func:`encode_metadata_value`;
             keys that OpenSim interprets, :data:`STO_RESERVED_KEYS`, get the prefix ``meta_``).
-        force: overwrite an existing file.
+        levels: fixed codes of text columns (column -> its values in code order).
+        force: overwrite existing files.
 
     Returns:
         The path written.
@@ -167,15 +191,26 @@ def write_sto(
     """
     cols = as_columns(columns)
     n = next(iter(cols.values())).shape[0]
-    levels = {
+    found = {
         k: sorted(set(v.astype(str).tolist())) for k, v in cols.items() if v.dtype.kind in "UO"
     }
+    levels = {k: list((levels or {}).get(k, v)) for k, v in found.items()}
     _sto_columns(cols, levels)  # malformed columns are refused before the file is opened
+    if metadata is not None:
+        check_targets([path, sidecar_path(path)], force=force)
     with atomic_writer(path, force=force) as fh:
         stream = StoTableStream(
-            fh, name=name, in_degrees=in_degrees, n_rows=n, metadata=metadata, levels=levels
+            fh,
+            name=name,
+            in_degrees=in_degrees,
+            n_rows=n,
+            metadata=metadata,
+            levels=levels,
+            sidecar_name=sidecar_path(path).name,
         )
         stream.write(cols)
+    if metadata is not None:
+        write_sidecar(path, metadata, levels, force=force)
     return Path(path)
 
 
@@ -223,6 +258,8 @@ class StoTableStream:
         n_rows: the number of rows that will be written (``nRows``).
         metadata: extra header lines (see :func:`write_sto`).
         levels: for each text column, its possible values: code i is ``levels[X][i]``.
+        sidecar_name: the name of the JSON file beside the table, named in the header as
+            ``metadata_file`` (when there are metadata).
     """
 
     def __init__(
@@ -234,7 +271,9 @@ class StoTableStream:
         n_rows: int,
         metadata: Mapping[str, Any] | None = None,
         levels: Mapping[str, Sequence[str]] | None = None,
+        sidecar_name: str | None = None,
     ) -> None:
+        self._sidecar_name = sidecar_name
         self._fh = fh
         self._name = " ".join(str(name).replace("=", " ").split()) or "shoulder_pin"
         self._in_degrees = in_degrees
@@ -259,7 +298,11 @@ class StoTableStream:
             key = check_metadata_key(key, "=")
             if key in STO_RESERVED_KEYS or any(c.isspace() for c in key):
                 key = "meta_" + "_".join(key.split())
-            lines.append(f"{key}={encode_metadata_value(value)}")
+            text = encode_metadata_value(value)
+            if header_safe(text):  # else only in the JSON file (OpenSim would split it)
+                lines.append(f"{key}={text}")
+        if self._metadata and self._sidecar_name:
+            lines.append(f"metadata_file={self._sidecar_name}")
         return [*lines, "endheader", "\t".join(out)]
 
     def write(self, columns: Mapping[str, np.ndarray]) -> None:

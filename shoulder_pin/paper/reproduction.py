@@ -44,7 +44,7 @@ from shoulder_pin.paper.literature import PAPER, moment_arm_bands
 from shoulder_pin.paper.report import render_report
 from shoulder_pin.paper.sensitivity import Progress, sensitivity
 from shoulder_pin.paper.stability import stability_study
-from shoulder_pin.results import Results
+from shoulder_pin.results import TEXT_COLUMN_VALUES, Results
 
 logger = logging.getLogger(__name__)
 
@@ -55,7 +55,7 @@ FIGURES: tuple[str, ...] = ("moment_arms.png", "forces.png", "kinematics.png")
 def output_paths(out_dir: str | Path, *, figures: bool = True) -> list[Path]:
     """Every file :func:`reproduce` writes into ``out_dir``, in the order it writes them."""
     out = Path(out_dir)
-    paths = [out / f"{name}.csv" for name in MOVEMENT_NAMES]
+    paths = [out / f"{name}{ext}" for name in MOVEMENT_NAMES for ext in (".csv", ".csv.json")]
     if figures:
         paths += [out / name for name in FIGURES]
     return [*paths, out / "report.md", out / "summary.json"]
@@ -199,7 +199,10 @@ def write_outputs(
     """
     out = outputs.path
     for name, res in runs.items():
-        write_table_csv(out(f"{name}.csv"), res.columns(), metadata=res.metadata())
+        out(f"{name}.csv.json")  # declared: the metadata file beside the table
+        write_table_csv(
+            out(f"{name}.csv"), res.columns(), metadata=res.metadata(), codes=TEXT_COLUMN_VALUES
+        )
     if figures:
         progress("figures")
         from shoulder_pin.viz.plots import plot_forces, plot_kinematics, plot_moment_arms
