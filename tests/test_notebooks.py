@@ -28,6 +28,7 @@ EXPECTED = (
     "03_recruitment_and_joint_reaction.ipynb",
     "04_interactive_viewer.ipynb",
     "06_glenohumeral_stability.ipynb",
+    "07_workflow_recorded_motion.ipynb",
 )
 CELL_TIMEOUT_S = 300
 """Per-cell timeout [s]; each notebook takes a few seconds here."""
