@@ -27,7 +27,7 @@ import numpy as np
 from shoulder_pin.errors import MotionError, ParameterError
 from shoulder_pin.io.atomic import atomic_writer, check_targets
 from shoulder_pin.io.csv_table import CsvTableStream
-from shoulder_pin.io.sidecar import sidecar_path, write_sidecar
+from shoulder_pin.io.sidecar import sidecar_path, with_sidecars, write_sidecars
 from shoulder_pin.io.storage import StoTableStream
 from shoulder_pin.model.arm import ArmDynamics, ArmModel
 from shoulder_pin.model.external_loads import ExternalLoad, spatial_forces
@@ -395,8 +395,7 @@ def analyze_to_files(
     keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
     n_qp = 0
     tables = [csv_path, *([sto_path] if sto_path is not None else [])]
-    if metadata is not None:
-        check_targets([*tables, *(sidecar_path(t) for t in tables)], force=force)
+    check_targets(with_sidecars(tables, metadata), force=force)
     with contextlib.ExitStack() as stack:
         table = CsvTableStream(stack.enter_context(atomic_writer(Path(csv_path), force=force)))
         sto = None
@@ -426,9 +425,7 @@ def analyze_to_files(
             del res, cols
             if progress is not None:
                 progress(done, motion.n_frames)
-    if metadata is not None:  # the full provenance beside each table
-        for table_path in tables:
-            write_sidecar(table_path, metadata, TEXT_COLUMN_VALUES, force=force)
+    write_sidecars(tables, metadata, TEXT_COLUMN_VALUES, force=force)
     joined = {k: np.concatenate(v) for k, v in keep.items()}
     return summarize(
         joined["R"], joined["elev"], joined["time"], joined["status"], joined["res"], n_qp

@@ -63,3 +63,24 @@ def read_sidecar(table: str | os.PathLike[str]) -> dict[str, Any] | None:
     if not p.is_file():
         return None
     return json.loads(p.read_text(encoding="utf-8"))
+
+
+def with_sidecars(
+    tables: Sequence[str | os.PathLike[str]], metadata: Mapping[str, Any] | None
+) -> list[Path]:
+    """The tables and, when there are metadata, their JSON files (the paths a writer creates)."""
+    paths = [Path(t) for t in tables]
+    return paths + ([sidecar_path(t) for t in paths] if metadata is not None else [])
+
+
+def write_sidecars(
+    tables: Sequence[str | os.PathLike[str]],
+    metadata: Mapping[str, Any] | None,
+    codes: Mapping[str, Sequence[str]] | None = None,
+    *,
+    force: bool = False,
+) -> list[Path]:
+    """Write the JSON file beside each table (nothing when ``metadata`` is None)."""
+    if metadata is None:
+        return []
+    return [write_sidecar(t, metadata, codes, force=force) for t in tables]
