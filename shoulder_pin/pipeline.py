@@ -394,8 +394,7 @@ def analyze_to_files(
     params = params if params is not None else load_parameters()
     keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
     n_qp = 0
-    tables = [csv_path, *([sto_path] if sto_path is not None else [])]
-    check_targets(with_sidecars(tables, metadata), force=force)
+    check_targets(with_sidecars([csv_path, sto_path], metadata), force=force)
     with contextlib.ExitStack() as stack:
         table = CsvTableStream(stack.enter_context(atomic_writer(Path(csv_path), force=force)))
         sto = None
@@ -425,7 +424,7 @@ def analyze_to_files(
             del res, cols
             if progress is not None:
                 progress(done, motion.n_frames)
-    write_sidecars(tables, metadata, TEXT_COLUMN_VALUES, force=force)
+    write_sidecars([csv_path, sto_path], metadata, TEXT_COLUMN_VALUES, force=force)
     joined = {k: np.concatenate(v) for k, v in keep.items()}
     return summarize(
         joined["R"], joined["elev"], joined["time"], joined["status"], joined["res"], n_qp

@@ -66,21 +66,21 @@ def read_sidecar(table: str | os.PathLike[str]) -> dict[str, Any] | None:
 
 
 def with_sidecars(
-    tables: Sequence[str | os.PathLike[str]], metadata: Mapping[str, Any] | None
+    tables: Sequence[str | os.PathLike[str] | None], metadata: Mapping[str, Any] | None
 ) -> list[Path]:
-    """The tables and, when there are metadata, their JSON files (the paths a writer creates)."""
-    paths = [Path(t) for t in tables]
+    """The tables (None entries skipped) and, with metadata, their JSON files (all written)."""
+    paths = [Path(t) for t in tables if t is not None]
     return paths + ([sidecar_path(t) for t in paths] if metadata is not None else [])
 
 
 def write_sidecars(
-    tables: Sequence[str | os.PathLike[str]],
+    tables: Sequence[str | os.PathLike[str] | None],
     metadata: Mapping[str, Any] | None,
     codes: Mapping[str, Sequence[str]] | None = None,
     *,
     force: bool = False,
 ) -> list[Path]:
-    """Write the JSON file beside each table (nothing when ``metadata`` is None)."""
+    """Write the JSON file beside each table (None entries skipped; nothing without metadata)."""
     if metadata is None:
         return []
-    return [write_sidecar(t, metadata, codes, force=force) for t in tables]
+    return [write_sidecar(t, metadata, codes, force=force) for t in tables if t is not None]
