@@ -383,8 +383,7 @@ def analyze_to_files(
         sto_path: also write the table as an OpenSim Storage file (radians; ``status`` as codes).
         chunk_frames: frames analyzed and written at a time.
         force: overwrite existing files.
-        metadata: the files' metadata (e.g. :func:`~shoulder_pin.results.run_metadata`), written
-            to the JSON file beside each table (``<table>.json``); none written if None.
+        metadata: the provenance (:func:`~.results.run_metadata`), to ``<table>.json``; or None.
         progress: called as ``progress(done, total)`` [frames] after each chunk.
         **kwargs: passed to :func:`analyze_chunks` (formulation, arm, options, ...).
 
@@ -393,7 +392,7 @@ def analyze_to_files(
     """
     params = params if params is not None else load_parameters()
     keep: dict[str, list[np.ndarray]] = {k: [] for k in ("R", "elev", "time", "status", "res")}
-    n_qp = 0
+    n_qp = done = 0
     check_targets(with_sidecars([csv_path, sto_path], metadata), force=force)
     with contextlib.ExitStack() as stack:
         table = CsvTableStream(stack.enter_context(atomic_writer(Path(csv_path), force=force)))
@@ -408,7 +407,6 @@ def analyze_to_files(
                 levels=TEXT_COLUMN_VALUES,
                 sidecar_name=sidecar_path(sto_path).name,
             )
-        done = 0
         for res in analyze_chunks(motion, params, chunk_frames=chunk_frames, **kwargs):
             cols = res.columns()
             table.write(cols)
@@ -424,7 +422,7 @@ def analyze_to_files(
             del res, cols
             if progress is not None:
                 progress(done, motion.n_frames)
-    write_sidecars([csv_path, sto_path], metadata, TEXT_COLUMN_VALUES, force=force)
+    write_sidecars([csv_path, sto_path], metadata, TEXT_COLUMN_VALUES, force=force)  # provenance
     joined = {k: np.concatenate(v) for k, v in keep.items()}
     return summarize(
         joined["R"], joined["elev"], joined["time"], joined["status"], joined["res"], n_qp
