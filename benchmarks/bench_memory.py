@@ -31,7 +31,7 @@ def main() -> None:
         extra = ["--frames", str(args.frames)]
         if args.recording:
             from shoulder_pin import builtin_motion
-            from shoulder_pin.io.motion_files import write_motion_file
+            from shoulder_pin.io.motion_writing import write_motion_file
 
             motion = str(
                 write_motion_file(Path(tmp) / "long.mot", builtin_motion(motion, args.frames))

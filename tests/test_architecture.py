@@ -15,9 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "shoulder_pin"
 MAX_MODULE_LINES = 450
 # Modules still above the limit, each to be split by the issue that reworks it (strict xfail: a
 # module split below the limit fails here until it is taken off this list).
-NOT_YET_SPLIT = {
-    "io/motion_files.py",
-}
+NOT_YET_SPLIT: set[str] = set()
 
 # Room of a module: its first dotted part below shoulder_pin ("model", "solve", ..., or a top-level
 # module name such as "pipeline"). Rooms that may be imported by each room (shoulder_pin.errors and
@@ -27,13 +25,14 @@ ALLOWED: dict[str, set[str]] = {
     "model": set(),
     "solve": set(),
     "io": {"model"},
-    "results": {"model", "solve", "io"},
-    "pipeline": {"model", "solve", "io", "results"},
-    "parallel": {"model", "solve", "io", "results", "pipeline"},
-    "bench": {"model", "solve", "io", "results", "pipeline", "paper"},
-    "paper": {"model", "solve", "io", "results", "pipeline"},
-    "studies": {"model", "solve", "io", "results", "pipeline", "paper"},
-    "viz": {"model", "solve", "io", "results", "pipeline", "paper"},
+    "summary": {"model", "solve", "io"},
+    "results": {"model", "solve", "io", "summary"},
+    "pipeline": {"model", "solve", "io", "results", "summary"},
+    "parallel": {"model", "solve", "io", "results", "summary", "pipeline"},
+    "bench": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},
+    "paper": {"model", "solve", "io", "results", "summary", "pipeline"},
+    "studies": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},
+    "viz": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},
     "cli": {"*"},
     "__main__": {"cli"},
     "__init__": {"*"},

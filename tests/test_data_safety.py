@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 from shoulder_pin.cli import main
 from shoulder_pin.io.csv_table import read_table_csv
-from shoulder_pin.io.motion_files import write_motion_file
+from shoulder_pin.io.motion_writing import write_motion_file
 from shoulder_pin.io.storage import read_sto_table
 from shoulder_pin.paper.movements import builtin_motion
 
@@ -348,7 +348,6 @@ def test_view_reads_a_recording_with_the_options_its_errors_recommend(tmp_path, 
 def test_a_single_elevation_is_not_written_as_a_range() -> None:
     """Infeasible frames all at one elevation read 'elevation 150 deg', not '150-150 deg'."""
     from shoulder_pin.cli.messages import report_infeasible
-
     from shoulder_pin.results import Summary
 
     summary = Summary(

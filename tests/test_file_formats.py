@@ -68,7 +68,8 @@ def test_results_repr_is_short(results) -> None:
 def test_status_codes_are_the_same_in_every_file(params, tmp_path) -> None:
     """Two runs with different sets of statuses write the same status_codes header line."""
     solved_only = analyze(builtin_motion("slow-abduction", 20), params)
-    mixed = analyze(builtin_motion("slow-abduction-rotation", 60), params)
+    textbook = params.with_overrides({"rhythm.scapular_ratio": 1.0 / 3.0})  # infeasible frames
+    mixed = analyze(builtin_motion("slow-abduction-rotation", 60), textbook)
     assert set(solved_only.status) != set(mixed.status)
     a = read_sto_table(solved_only.to_sto(tmp_path / "a.sto"))[1]
     b = read_sto_table(mixed.to_sto(tmp_path / "b.sto"))[1]

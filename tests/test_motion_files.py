@@ -12,10 +12,12 @@ from shoulder_pin.errors import MotionFileError, OutputExistsError
 from shoulder_pin.io.csv_table import write_table_csv
 from shoulder_pin.io.motion_files import (
     SmoothingOptions,
+    read_motion_file,
+)
+from shoulder_pin.io.motion_writing import (
     example_recording_path,
     make_example_recording,
     motion_to_mobl_deg,
-    read_motion_file,
     write_motion_file,
 )
 from shoulder_pin.io.sidecar import read_sidecar
@@ -315,3 +317,51 @@ def test_round_trip_gives_the_analytic_dynamics(tmp_path, name, q_tol_Nm, f_tol_
     assert np.max(np.abs(a.Q - b.Q)) < q_tol_Nm
     assert np.max(np.abs(a.F - b.F)) < f_tol_N
     assert np.array_equal(a.status, b.status)
+
+
+def test_motion_from_angles_differentiates_a_known_curve():
+    """Motion.from_angles of theta = -A sin(w t) gives qd and qdd within 1 % of the analytic."""
+    from shoulder_pin.model.motion import Motion
+
+    t = np.linspace(0.0, 2.0, 401)
+    A, w = 1.2, 1.5  # [rad], [rad/s]
+    zero = np.zeros_like(t)
+    m = Motion.from_angles(t, zero, -A * np.sin(w * t), zero)
+    inner = slice(40, -40)  # away from the smoother's edges
+    scale = A * w * w
+    assert np.allclose(m.q[inner, 1], -A * np.sin(w * t[inner]), atol=1e-3 * A)
+    assert np.allclose(m.qd[inner, 1], -A * w * np.cos(w * t[inner]), atol=1e-2 * A * w)
+    assert np.allclose(m.qdd[inner, 1], A * w * w * np.sin(w * t[inner]), atol=1e-2 * scale)
+    assert m.metadata["smoothing"]["method"] == "savgol"
+
+
+def test_motion_from_mobl_equals_reading_the_same_mot_file(tmp_path):
+    """Motion.from_mobl maps MoBL-ARMS coordinates exactly as read_motion_file does for a .mot."""
+    from shoulder_pin.model.motion import Motion
+
+    t = np.linspace(0.0, 1.5, 151)
+    elv, up, rot = 30.0 + 5.0 * t, 100.0 * t**2, -10.0 * t
+    path = tmp_path / "m.mot"
+    rows = "".join(
+        f"{float(a)!r}\t{float(b)!r}\t{float(c)!r}\t{float(d)!r}\n"
+        for a, b, c, d in zip(t, elv, up, rot, strict=True)
+    )
+    path.write_text(
+        "m\nversion=1\nnRows=151\nnColumns=4\ninDegrees=yes\nendheader\n"
+        "time\telv_angle\tshoulder_elv\tshoulder_rot\n" + rows
+    )
+    read = read_motion_file(path, plane_offset_deg=30.0)
+    made = Motion.from_mobl(t, elv, up, rot, plane_offset_deg=30.0)
+    for a, b in ((read.q, made.q), (read.qd, made.qd), (read.qdd, made.qdd)):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.max(np.abs(a)))
+
+
+def test_motion_from_angles_names_bad_input():
+    """Arrays of different lengths or time that does not increase are MotionErrors."""
+    from shoulder_pin.errors import MotionError
+    from shoulder_pin.model.motion import Motion
+
+    with pytest.raises(MotionError, match="one length"):
+        Motion.from_angles([0.0, 1.0, 2.0], [0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    with pytest.raises(MotionError, match="strictly increasing"):
+        Motion.from_angles([0.0, 0.0, 1.0], [0.0] * 3, [0.0] * 3, [0.0] * 3)

@@ -28,7 +28,8 @@ from shoulder_pin.errors import (
 )
 from shoulder_pin.io.atomic import atomic_writer
 from shoulder_pin.io.csv_table import read_table_csv, write_table_csv
-from shoulder_pin.io.motion_files import read_motion_file, write_motion_file
+from shoulder_pin.io.motion_files import read_motion_file
+from shoulder_pin.io.motion_writing import write_motion_file
 from shoulder_pin.io.storage import write_sto
 from shoulder_pin.model.motion import Motion
 from shoulder_pin.model.parameters import default_parameters_path, load_parameters, parse_override

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from shoulder_pin.io.atomic import atomic_writer
-from shoulder_pin.io.motion_files import make_example_recording, write_motion_file
+from shoulder_pin.io.motion_writing import make_example_recording, write_motion_file
 from shoulder_pin.io.storage import write_sto
 from shoulder_pin.model.motion import Motion
 

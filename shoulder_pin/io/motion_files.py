@@ -80,7 +80,6 @@ The method and its settings go into ``Motion.metadata["smoothing"]``.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 import os
@@ -89,15 +88,20 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from scipy.interpolate import make_interp_spline, make_smoothing_spline
-from scipy.signal import savgol_filter
 
 from shoulder_pin.errors import MotionError, MotionFileError
 from shoulder_pin.io.csv_table import parse_csv_text
 from shoulder_pin.io.recording_checks import recording_warnings
-from shoulder_pin.io.storage import parse_sto_text, write_sto
+from shoulder_pin.io.storage import parse_sto_text
 from shoulder_pin.io.text_table import TextTable
 from shoulder_pin.model.motion import MAX_ABS_ANGLE_RAD, Motion
+from shoulder_pin.model.smoothing import (  # noqa: F401 (MAX_POLYORDER, UNIFORM_RTOL re-exported)
+    MAX_POLYORDER,
+    UNIFORM_RTOL,
+    SmoothingOptions,
+    smooth_and_differentiate,
+    uniform_grid,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -114,12 +118,6 @@ NO_COLUMN = "-"
 SCAPULAR_PLANE_ELV_ANGLE_DEG = 30.0
 """Approximate ``elv_angle`` of the scapular plane [deg] (subject-specific; not a default)."""
 
-MAX_POLYORDER = 6
-"""Highest Savitzky-Golay polynomial order accepted (higher orders follow the noise)."""
-
-UNIFORM_RTOL = 1e-3
-"""Time steps within this relative spread of their mean count as uniform (no resampling)."""
-
 MOBL_MAPPING = (
     "phi = elv_angle - plane_offset, theta = -shoulder_elv, psi = shoulder_rot - elv_angle"
 )
@@ -129,120 +127,6 @@ EXAMPLE_RECORDING_NAME = "example_recorded_abduction.mot"
 
 _ROLES = ("plane", "elevation", "rotation")
 _MOTION_SUFFIXES = (".mot", ".sto", ".csv")
-
-
-@dataclasses.dataclass(frozen=True)
-class SmoothingOptions:
-    """How q is smoothed and differentiated (see the module docstring).
-
-    Attributes:
-        method: ``"savgol"`` (Savitzky-Golay), ``"spline"`` (smoothing spline) or ``"none"``
-            (central differences, no smoothing).
-        window_s: Savitzky-Golay window [s]; rounded to an odd number of frames.
-        polyorder: Savitzky-Golay polynomial order, 2 (so that qdd is not identically 0) to
-            :data:`MAX_POLYORDER`.
-        lam: smoothing-spline weight of the curvature penalty, SciPy's ``lam`` [s^3]; None
-            chooses it by generalized cross-validation.
-        dt_s: resample onto this uniform step [s]; None keeps a uniform input as is and resamples
-            a non-uniform one with its median step.
-    """
-
-    method: Literal["savgol", "spline", "none"] = "savgol"
-    window_s: float = 0.25
-    polyorder: int = 3
-    lam: float | None = None
-    dt_s: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.method not in ("savgol", "spline", "none"):
-            raise MotionError(
-                f"smoothing method {self.method!r}: choose 'savgol', 'spline' or 'none'"
-            )
-        if not (math.isfinite(self.window_s) and self.window_s > 0):
-            raise MotionError(f"window_s = {self.window_s!r}: must be > 0 [s]")
-        if int(self.polyorder) != self.polyorder or not 2 <= self.polyorder <= MAX_POLYORDER:
-            raise MotionError(
-                f"polyorder = {self.polyorder!r}: must be an integer in [2, {MAX_POLYORDER}]"
-            )
-        if self.lam is not None and not (math.isfinite(self.lam) and self.lam >= 0):
-            raise MotionError(f"lam = {self.lam!r}: must be >= 0 or None (GCV)")
-        if self.dt_s is not None and not (math.isfinite(self.dt_s) and self.dt_s > 0):
-            raise MotionError(f"dt_s = {self.dt_s!r}: must be > 0 [s] or None")
-
-    def window_frames(self, dt_s: float) -> int:
-        """Savitzky-Golay window in frames for a step ``dt_s`` [s]: odd, >= polyorder + 2."""
-        n = round(self.window_s / dt_s)
-        n = max(n, self.polyorder + 2)
-        return n if n % 2 else n + 1
-
-    def frames_needed(self, dt_s: float) -> int:
-        """Fewest frames this smoother can work on at step ``dt_s`` [s]."""
-        if self.method == "savgol":
-            return self.window_frames(dt_s)
-        if self.method == "spline":
-            return 5
-        return 3
-
-    def describe(self, dt_s: float) -> dict[str, Any]:
-        """The settings actually used at step ``dt_s`` [s], for the metadata."""
-        if self.method == "savgol":
-            n = self.window_frames(dt_s)
-            return {
-                "method": "savgol",
-                "function": "scipy.signal.savgol_filter(mode='interp', deriv=0, 1, 2)",
-                "window_s": self.window_s,
-                "window_frames": n,
-                "window_span_s": (n - 1) * dt_s,
-                "polyorder": self.polyorder,
-                "dt_s": dt_s,
-            }
-        if self.method == "spline":
-            return {
-                "method": "spline",
-                "function": "scipy.interpolate.make_smoothing_spline (cubic), derivatives",
-                "lam": "GCV" if self.lam is None else self.lam,
-                "dt_s": dt_s,
-            }
-        return {"method": "none", "function": "numpy.gradient(edge_order=2), twice", "dt_s": dt_s}
-
-
-def smooth_and_differentiate(
-    q: np.ndarray, dt_s: float, options: SmoothingOptions
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Smoothed q and its first two time derivatives on a uniform time base.
-
-    Args:
-        q: angles, shape (n, k) [rad], sampled every ``dt_s``.
-        dt_s: the time step [s].
-        options: the smoother.
-
-    Returns:
-        q, qd, qdd, each shape (n, k) [rad], [rad/s], [rad/s^2].
-
-    Raises:
-        MotionError: fewer frames than the smoother needs.
-    """
-    q = np.asarray(q, dtype=float)
-    n = q.shape[0]
-    need = options.frames_needed(dt_s)
-    if n < need:
-        raise MotionError(f"{n} frames: the smoother ({options.method}) needs at least {need}")
-    if options.method == "savgol":
-        w = options.window_frames(dt_s)
-        out = [
-            savgol_filter(q, w, options.polyorder, deriv=d, delta=dt_s, axis=0, mode="interp")
-            for d in (0, 1, 2)
-        ]
-        return out[0], out[1], out[2]
-    if options.method == "spline":
-        t = dt_s * np.arange(n)
-        qs, qd, qdd = (np.empty_like(q) for _ in range(3))
-        for j in range(q.shape[1]):
-            spl = make_smoothing_spline(t, q[:, j], lam=options.lam)
-            qs[:, j], qd[:, j], qdd[:, j] = spl(t), spl.derivative(1)(t), spl.derivative(2)(t)
-        return qs, qd, qdd
-    qd = np.gradient(q, dt_s, axis=0, edge_order=2)
-    return q.copy(), qd, np.gradient(qd, dt_s, axis=0, edge_order=2)
 
 
 # --------------------------------------------------------------------------------------------
@@ -409,34 +293,6 @@ def _check_range(
             )
 
 
-def _uniform_grid(
-    t: np.ndarray, q: np.ndarray, options: SmoothingOptions
-) -> tuple[np.ndarray, np.ndarray, float, dict[str, Any] | None]:
-    """Uniform time base: the input if uniform (and no dt_s asked), else cubic resampling."""
-    dt = np.diff(t)
-    mean_dt = (t[-1] - t[0]) / (t.size - 1)
-    uniform = bool(np.max(np.abs(dt - mean_dt)) <= UNIFORM_RTOL * mean_dt)
-    if uniform and options.dt_s is None:
-        return t, q, float(mean_dt), None
-    step = float(options.dt_s if options.dt_s is not None else np.median(dt))
-    n_new = math.floor((t[-1] - t[0]) / step * (1 + 1e-12)) + 1
-    t_new = t[0] + step * np.arange(n_new)
-    k = min(3, t.size - 1)
-    q_new = make_interp_spline(t, q, k=k, axis=0)(t_new)
-    info = {
-        "resampled": True,
-        "reason": "dt_s requested" if uniform else "non-uniform time steps",
-        "method": f"scipy.interpolate.make_interp_spline(k={k})",
-        "input_frames": int(t.size),
-        "input_dt_min_s": float(dt.min()),
-        "input_dt_max_s": float(dt.max()),
-        "dt_s": step,
-        "output_frames": int(n_new),
-    }
-    logger.info("resampled %d frames onto %d uniform frames (dt = %g s)", t.size, n_new, step)
-    return t_new, q_new, step, info
-
-
 def read_motion_file(
     path: str | os.PathLike[str],
     *,
@@ -529,7 +385,7 @@ def read_motion_file(
         )
     if any(elbow_labels):
         q_raw = np.column_stack([q_raw, *(v * scale for v in elbow_values)])
-    t_u, q_u, dt, resampling = _uniform_grid(t, q_raw, options)
+    t_u, q_u, dt, resampling = uniform_grid(t, q_raw, options)
     need = options.frames_needed(dt)
     if t_u.size < need:
         raise MotionFileError(
@@ -576,154 +432,3 @@ def read_motion_file(
         return Motion(name=p.name, time_s=t_u, q=q, qd=qd, qdd=qdd, metadata=metadata, **elbow)
     except MotionError as exc:
         raise MotionFileError(f"{p}: {exc}") from exc
-
-
-# --------------------------------------------------------------------------------------------
-# Writing
-# --------------------------------------------------------------------------------------------
-
-
-def motion_to_mobl_deg(motion: Motion, plane_offset_deg: float = 0.0) -> dict[str, np.ndarray]:
-    """The MoBL-ARMS columns of a motion (the inverse of the reading mapping).
-
-    Returns:
-        ``time`` [s] and ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], each shape (n,);
-        also ``elbow_flexion`` and ``pro_sup`` [deg] if the motion has the elbow's angles.
-    """
-    phi, theta, psi = motion.q.T
-    elv_angle = phi + math.radians(plane_offset_deg)
-    return {
-        "time": np.array(motion.time_s),
-        "elv_angle": np.degrees(elv_angle),
-        "shoulder_elv": np.degrees(-theta) + 0.0,  # + 0.0: no "-0.0" in the file
-        "shoulder_rot": np.degrees(psi + elv_angle),
-        **(
-            {}
-            if motion.q_elbow is None
-            else {name: np.degrees(motion.q_elbow[:, j]) for j, name in enumerate(ELBOW_COLUMNS)}
-        ),
-    }
-
-
-def write_motion_file(
-    path: str | os.PathLike[str],
-    motion: Motion,
-    *,
-    force: bool = False,
-    plane_offset_deg: float = 0.0,
-) -> Path:
-    """Write a motion as an OpenSim ``.mot`` for MoBL-ARMS (``inDegrees=yes``), atomically.
-
-    Columns: ``time`` [s], ``elv_angle``, ``shoulder_elv``, ``shoulder_rot`` [deg], by the inverse
-    of the reading mapping (elv_angle = phi + offset, shoulder_elv = -theta, shoulder_rot = psi +
-    elv_angle); :func:`read_motion_file` with the same offset gives q back. The motion's metadata
-    goes into the header as ``key=value`` lines (not the derivatives: OpenSim recomputes them).
-
-    Args:
-        path: the file to write (parents are created).
-        motion: the movement.
-        force: overwrite an existing file.
-        plane_offset_deg: see :func:`read_motion_file` [deg].
-
-    Returns:
-        The path written.
-
-    Raises:
-        OutputExistsError: ``path`` exists and ``force`` is false.
-    """
-    meta: dict[str, Any] = {
-        "written_by": "shoulder_pin.io.motion_files.write_motion_file",
-        "mapping": MOBL_MAPPING,
-        "plane_offset_deg": plane_offset_deg,
-    }
-    meta.update({f"motion_{k}": v for k, v in motion.metadata.items()})
-    return write_sto(
-        path,
-        motion_to_mobl_deg(motion, plane_offset_deg),
-        name=motion.name,
-        in_degrees=True,
-        metadata=meta,
-        force=force,
-    )
-
-
-# --------------------------------------------------------------------------------------------
-# The shipped example
-# --------------------------------------------------------------------------------------------
-
-
-def example_recording_path() -> Path:
-    """Path of the packaged example file ``data/example_recorded_abduction.mot``."""
-    return Path(__file__).resolve().parents[1] / "data" / EXAMPLE_RECORDING_NAME
-
-
-def _lcg_uniform(n: int, seed: int) -> np.ndarray:
-    """``n`` numbers in [-1, 1) from a 32-bit linear congruential generator (Numerical Recipes).
-
-    Pure integer arithmetic, so the same on every platform and NumPy version.
-    """
-    out = np.empty(n)
-    state = seed
-    for i in range(n):
-        state = (1664525 * state + 1013904223) % 2**32
-        out[i] = state / 2**31 - 1.0
-    return out
-
-
-def make_example_recording() -> Motion:
-    """A synthetic "recorded" scapular-plane abduction: a smooth curve plus deterministic noise.
-
-    0.25 s at rest at 10 deg elevation, a 2 s minimum-jerk elevation to 130 deg with a conjunct
-    external rotation of 20 deg (psi from 0 to -20 deg), 0.25 s at rest; phi = 0; 100 Hz (251
-    frames). Noise: uniform, +-0.1 deg, on each angle, from a fixed integer generator. q holds the
-    noisy angles; qd and qdd are the analytic derivatives of the smooth curve (the truth a smoother
-    should recover). This is not a measurement.
-    """
-    rate_hz, rest_s, move_s = 100.0, 0.25, 2.0
-    n = round((2 * rest_s + move_s) * rate_hz) + 1
-    t = np.arange(n) / rate_hz
-    s = np.clip((t - rest_s) / move_s, 0.0, 1.0)
-    moving = (t > rest_s) & (t < rest_s + move_s)
-    shape = np.stack(
-        [
-            10 * s**3 - 15 * s**4 + 6 * s**5,
-            np.where(moving, (30 * s**2 - 60 * s**3 + 30 * s**4) / move_s, 0.0),
-            np.where(moving, (60 * s - 180 * s**2 + 120 * s**3) / move_s**2, 0.0),
-        ]
-    )
-    start, amplitude, rotation = math.radians(10.0), math.radians(120.0), math.radians(-20.0)
-    q = np.zeros((3, n, 3))
-    q[:, :, 1] = -amplitude * shape
-    q[0, :, 1] -= start
-    q[:, :, 2] = rotation * shape
-    noise_rad = math.radians(0.1) * _lcg_uniform(3 * n, seed=20050).reshape(n, 3)
-    return Motion(
-        name="example-recorded-abduction",
-        time_s=t,
-        q=q[0] + noise_rad,
-        qd=q[1],
-        qdd=q[2],
-        metadata={
-            "kind": "synthetic recording",
-            "note": "generated by shoulder_pin.io.motion_files.make_example_recording() from a"
-            " smooth curve plus deterministic noise; not a measurement",
-            "formula": "theta = -(10 deg + 120 deg mj(s)), psi = -20 deg mj(s), phi = 0,"
-            " mj(s) = 10 s^3 - 15 s^4 + 6 s^5, s = (t - 0.25 s) / 2 s clipped to [0, 1]",
-            "noise": "uniform +-0.1 deg per angle, 32-bit LCG (1664525, 1013904223), seed 20050",
-            "qd_qdd": "analytic derivatives of the smooth curve (without the noise)",
-            "rate_hz": rate_hz,
-        },
-    )
-
-
-def write_example_recording(
-    path: str | os.PathLike[str] | None = None, *, force: bool = False
-) -> Path:
-    """Write :func:`make_example_recording` as a ``.mot`` (default: the packaged file).
-
-    Regenerate the shipped file with ``python -c "import shoulder_pin.io.motion_files as m;
-    m.write_example_recording(force=True)"``.
-    """
-    return write_motion_file(
-        example_recording_path() if path is None else path, make_example_recording(), force=force
-    )

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from shoulder_pin.errors import MotionError
+from shoulder_pin.model.smoothing import SmoothingOptions, smooth_and_differentiate, uniform_grid
 
 MAX_ABS_ANGLE_RAD = 2.0 * math.pi
 """Euler angles beyond +-2 pi are rejected as out of physical range (degrees given as radians)."""
@@ -110,6 +111,89 @@ class Motion:
             a.setflags(write=False)
             object.__setattr__(self, field, a)
         object.__setattr__(self, "metadata", dict(self.metadata))
+
+    @classmethod
+    def from_angles(
+        cls,
+        time_s: Any,
+        phi: Any,
+        theta: Any,
+        psi: Any,
+        *,
+        name: str = "angles",
+        smoothing: SmoothingOptions | None = None,
+    ) -> Motion:
+        """A motion from sampled YXY angles: made uniform in time, smoothed and differentiated.
+
+        Args:
+            time_s: sample times, shape (n,), strictly increasing [s].
+            phi, theta, psi: the YXY angles at those times, each shape (n,) [rad]; scapular-plane
+                elevation has theta < 0.
+            name: a label for the results.
+            smoothing: the smoother and differentiator (default: Savitzky-Golay, 0.25 s, order 3).
+
+        Returns:
+            The motion on the uniform time base, with qd [rad/s] and qdd [rad/s^2].
+
+        Raises:
+            MotionError: arrays of different lengths, time not increasing, or too few frames.
+        """
+        options = SmoothingOptions() if smoothing is None else smoothing
+        t = np.asarray(time_s, dtype=float)
+        cols = [np.asarray(a, dtype=float) for a in (phi, theta, psi)]
+        if t.ndim != 1 or t.size < 2 or any(c.shape != t.shape for c in cols):
+            raise MotionError(
+                f"motion {name!r}: time_s, phi, theta and psi must be 1-D arrays of one length"
+                f" >= 2 (got {t.shape}, {', '.join(str(c.shape) for c in cols)})"
+            )
+        if not np.all(np.diff(t) > 0):
+            raise MotionError(f"motion {name!r}: time_s must be strictly increasing")
+        t_u, q_u, dt, resampling = uniform_grid(t, np.column_stack(cols), options)
+        q, qd, qdd = smooth_and_differentiate(q_u, dt, options)
+        metadata = {
+            "kind": "sampled angles",
+            "resampled": resampling is not None,
+            "resampling": resampling,
+            "smoothing": options.describe(dt),
+        }
+        return cls(name=name, time_s=t_u, q=q, qd=qd, qdd=qdd, metadata=metadata)
+
+    @classmethod
+    def from_mobl(
+        cls,
+        time_s: Any,
+        elv_angle_deg: Any,
+        shoulder_elv_deg: Any,
+        shoulder_rot_deg: Any,
+        *,
+        plane_offset_deg: float = 0.0,
+        name: str = "mobl",
+        smoothing: SmoothingOptions | None = None,
+    ) -> Motion:
+        """A motion from MoBL-ARMS coordinates [deg], mapped exactly to our YXY angles.
+
+        phi = elv_angle - plane_offset, theta = -shoulder_elv, psi = shoulder_rot - elv_angle
+        (see :mod:`shoulder_pin.io.motion_files` for the derivation), then as
+        :meth:`from_angles`.
+
+        Args:
+            time_s: sample times, shape (n,) [s].
+            elv_angle_deg, shoulder_elv_deg, shoulder_rot_deg: the coordinates, shape (n,) [deg].
+            plane_offset_deg: ``elv_angle`` of our scapular plane [deg].
+            name: a label for the results.
+            smoothing: as in :meth:`from_angles`.
+        """
+        elv = np.radians(np.asarray(elv_angle_deg, dtype=float))
+        up = np.radians(np.asarray(shoulder_elv_deg, dtype=float))
+        rot = np.radians(np.asarray(shoulder_rot_deg, dtype=float))
+        return cls.from_angles(
+            time_s,
+            elv - math.radians(plane_offset_deg),
+            -up,
+            rot - elv,
+            name=name,
+            smoothing=smoothing,
+        )
 
     @property
     def has_elbow(self) -> bool:
