@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -158,3 +159,10 @@ def test_notebook_executes_headless(path, kernel_spec_manager, tmp_path):
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o["output_type"] == "error"]
     assert not errors, errors
     assert not list(tmp_path.iterdir()), "the notebook wrote into its working directory"
+    printed = [
+        o.get("text", "") + str(o.get("data", {}).get("text/plain", ""))
+        for c in nb.cells
+        for o in c.get("outputs", [])
+    ]
+    reprs = [s for s in printed if re.search(r"np\.(float|int|bool|str)\w*\(|np\.(True|False)_", s)]
+    assert not reprs, f"NumPy scalar reprs in printed output (print plain numbers): {reprs[:2]}"
