@@ -24,6 +24,7 @@ import dataclasses
 
 import numpy as np
 
+from shoulder_pin.solve.linalg import row_all, row_max, row_sum
 from shoulder_pin.solve.problem import (
     FAILED,
     INFEASIBLE,
@@ -31,6 +32,8 @@ from shoulder_pin.solve.problem import (
     RecruitmentOptions,
     RecruitmentProblem,
 )
+
+_STATUS_VALUES = np.array([SOLVED.value, INFEASIBLE.value, FAILED.value], dtype="<U10")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -87,48 +90,47 @@ def kkt_conditions(
         problem.G,
         problem.h,
     )
-    n = A.shape[0]
+    n, p = A.shape[0], problem.p
     if eta is None:
-        eta = np.zeros((n, problem.p))
-    F_ok = np.all(np.isfinite(F), axis=1)
-    finite = F_ok & np.all(np.isfinite(lam), axis=1) & np.all(np.isfinite(eta), axis=1)
-    F = np.where(F_ok[:, None], F, lo)
-    lam = np.where(finite[:, None], lam, 0.0)
-    eta = np.where(finite[:, None], eta, 0.0)
+        eta = np.zeros((n, p))
+    F_ok = row_all(np.isfinite(F))
+    finite = F_ok & row_all(np.isfinite(lam)) & row_all(np.isfinite(eta))
+    if not F_ok.all():
+        F = np.where(F_ok[:, None], F, lo)
+    if not finite.all():
+        lam = np.where(finite[:, None], lam, 0.0)
     residual = np.einsum("nkm,nm->nk", A, F) - b
     residual[~F_ok] = np.nan
-    primal = np.max(np.abs(residual), axis=1, initial=0.0) <= problem.residual_tol(options)
+    primal = row_max(np.abs(residual)) <= problem.residual_tol(options)
     btol = bound_tolerance(problem, options)
-    primal &= np.all((F >= lo - btol) & (F <= hi + btol), axis=1)
     grad = 2.0 * E * F
     At_lam = np.einsum("nkm,nk->nm", A, lam)
-    Gt_eta = np.einsum("npm,np->nm", G, eta)
-    nu = grad - At_lam + Gt_eta
-    scale = (
-        np.max(np.abs(grad), axis=1)
-        + np.max(np.abs(At_lam), axis=1)
-        + np.max(np.abs(Gt_eta), axis=1, initial=0.0)
-        + 1e-300
-    )
-    stol = options.stationarity_tol_rel * scale[:, None]
+    nu = grad - At_lam
+    scale = row_max(np.abs(grad)) + row_max(np.abs(At_lam))
+    if p:
+        eta = np.where(finite[:, None], eta, 0.0)
+        Gt_eta = np.einsum("npm,np->nm", G, eta)
+        nu += Gt_eta
+        scale += row_max(np.abs(Gt_eta))
+    scale += 1e-300
+    # (n, m) contiguous: comparisons with a broadcast (n, 1) column are slow for small m
+    stol = np.repeat(options.stationarity_tol_rel * scale, problem.m).reshape(n, problem.m)
     at_lo = F <= lo + btol
     at_hi = F >= hi - btol
-    sign_ok = np.where(
-        at_lo & at_hi,
-        True,
-        np.where(at_lo, nu >= -stol, np.where(at_hi, nu <= stol, np.abs(nu) <= stol)),
-    )
-    ok = finite & primal & np.all(sign_ok, axis=1)
-    if problem.p:
+    # Within the bounds, and nu signed as the face demands: nu >= -stol unless at the upper
+    # bound only, nu <= stol unless at the lower bound only (free: |nu| <= stol).
+    good = (F >= lo - btol) & (F <= hi + btol)
+    good &= at_hi | (nu >= -stol)
+    good &= at_lo | (nu <= stol)
+    ok = finite & primal & row_all(good)
+    if p:
         slack = h - np.einsum("npm,nm->np", G, F)
         itol = options.inequality_tol
-        eta_scale = (
-            options.stationarity_tol_rel * scale[:, None] / (np.max(np.abs(G), axis=2) + 1e-300)
-        )
-        ok &= np.all(slack >= -itol, axis=1)
-        ok &= np.all(eta >= -eta_scale, axis=1)
-        ok &= np.all((slack <= itol) | (eta <= eta_scale), axis=1)
-    nu = np.where(finite[:, None], nu, np.nan)
+        eta_scale = stol[:, :1] / (np.max(np.abs(G), axis=2) + 1e-300)
+        rows_ok = (slack >= -itol) & (eta >= -eta_scale) & ((slack <= itol) | (eta <= eta_scale))
+        ok &= row_all(rows_ok)
+    if not finite.all():
+        nu[~finite] = np.nan
     return ok, residual, nu
 
 
@@ -149,15 +151,13 @@ def farkas_gap(
         z = np.zeros((n, problem.p))
     c = np.einsum("nkm,nk->nm", problem.A, y) - np.einsum("npm,np->nm", problem.G, z)
     top = np.maximum(c * problem.lower, c * problem.upper)
-    yb = np.sum(y * problem.b, axis=1)
-    zh = np.sum(z * problem.h, axis=1)
-    gap = yb - zh - np.sum(top, axis=1)
+    yb, zh = y * problem.b, z * problem.h
+    gap = row_sum(yb) - row_sum(zh) - row_sum(top)
     size = (
-        np.sum(np.abs(y * problem.b), axis=1)
-        + np.sum(np.abs(z * problem.h), axis=1)
-        + np.sum(np.abs(top), axis=1)
-        + np.einsum("nkm,nk->n", np.abs(problem.A), np.abs(y))
-        * np.max(np.abs(problem.upper), axis=1)
+        row_sum(np.abs(yb))
+        + row_sum(np.abs(zh))
+        + row_sum(np.abs(top))
+        + np.einsum("nkm,nk->n", np.abs(problem.A), np.abs(y)) * row_max(np.abs(problem.upper))
     )
     return gap, 1e-12 * size
 
@@ -181,18 +181,16 @@ def farkas_conditions(
     n = problem.n
     if z is None:
         z = np.zeros((n, problem.p))
-    finite = np.all(np.isfinite(y), axis=1) & np.all(np.isfinite(z), axis=1)
+    finite = row_all(np.isfinite(y)) & row_all(np.isfinite(z))
     y = np.where(finite[:, None], y, 0.0)
     z = np.where(finite[:, None], z, 0.0)
     gap, margin = farkas_gap(problem, y, z)
-    need = problem.residual_tol(options) * np.sum(np.abs(y), axis=1) + (
-        options.inequality_tol * np.sum(np.abs(z), axis=1)
+    need = problem.residual_tol(options) * row_sum(np.abs(y)) + (
+        options.inequality_tol * row_sum(np.abs(z))
     )
     btol = bound_tolerance(problem, options)
-    bounded = np.all(np.isfinite(F), axis=1) & np.all(
-        (F >= problem.lower - btol) & (F <= problem.upper + btol), axis=1
-    )
-    ok = finite & np.all(z >= 0.0, axis=1) & (gap - margin > need) & bounded
+    bounded = row_all(np.isfinite(F) & (F >= problem.lower - btol) & (F <= problem.upper + btol))
+    ok = finite & row_all(z >= 0.0) & (gap - margin > need) & bounded
     return ok, np.where(finite, gap, np.nan)
 
 
@@ -224,14 +222,21 @@ def certify(
     F = np.asarray(F, dtype=float)
     lam = np.full((n, k), np.nan) if lam is None else np.asarray(lam, dtype=float)
     kkt_ok, residual, nu = kkt_conditions(problem, F, lam, eta, opt)
-    if farkas_y is None:
-        farkas_ok, gap = np.zeros(n, dtype=bool), np.full(n, np.nan)
-    else:
-        farkas_ok, gap = farkas_conditions(problem, F, np.asarray(farkas_y), farkas_z, opt)
+    farkas_ok, gap = np.zeros(n, dtype=bool), np.full(n, np.nan)
+    if farkas_y is not None:
+        # Only rows with a finite y can be proofs (the others' gap is NaN, their ok False).
+        farkas_y = np.asarray(farkas_y, dtype=float)
+        z = np.zeros((n, problem.p)) if farkas_z is None else np.asarray(farkas_z, dtype=float)
+        rows = np.flatnonzero(row_all(np.isfinite(farkas_y)))
+        if rows.size:
+            sub = problem.take(rows)
+            farkas_ok[rows], gap[rows] = farkas_conditions(
+                sub, F[rows], farkas_y[rows], z[rows], opt
+            )
         farkas_ok &= ~kkt_ok
-    status = np.where(kkt_ok, SOLVED.value, np.where(farkas_ok, INFEASIBLE.value, FAILED.value))
+    code = np.where(kkt_ok, 0, np.where(farkas_ok, 1, 2))
     return Certification(
-        status=status.astype("<U10"),
+        status=_STATUS_VALUES[code],
         kkt_ok=kkt_ok,
         farkas_ok=farkas_ok,
         residual=residual,

@@ -28,11 +28,19 @@ import numpy as np
 from shoulder_pin.solve.certify import certify, farkas_conditions, kkt_conditions
 from shoulder_pin.solve.exact import phase_one, primal_active_set
 from shoulder_pin.solve.least_violation import least_violation
-from shoulder_pin.solve.linalg import FREE, LOWER, UPPER, Scaled, pseudo_inverse_solution
+from shoulder_pin.solve.linalg import (
+    FREE,
+    LOWER,
+    UPPER,
+    Scaled,
+    pseudo_inverse_solution,
+    row_all,
+    row_any,
+)
 from shoulder_pin.solve.piqp_qp import piqp_null_space
 from shoulder_pin.solve.predict import Candidates, face_states, neighbour_faces, predict
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
-from shoulder_pin.solve.result import Recruitment
+from shoulder_pin.solve.result import METHOD_CODE, METHODS, Recruitment
 
 logger = logging.getLogger(__name__)
 
@@ -63,7 +71,7 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         if p
         else np.zeros((n, 0), dtype=bool)
     )
-    inside = np.flatnonzero(np.all(state0 == FREE, axis=1) & ~np.any(rows0, axis=1))
+    inside = np.flatnonzero(row_all(state0 == FREE) & ~row_any(rows0))
     cand.offer(
         problem,
         inside,
@@ -73,7 +81,7 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         "pseudo-inverse",
         opt,
     )
-    piqp_status = np.full(n, "", dtype=object)
+    piqp_status: dict[int, str] = {}  # frame -> PIQP's status name
     piqp_diff = np.zeros(n)
     proven = np.zeros(n, dtype=bool)  # infeasibility proven by a Farkas certificate
     F_ls = np.full((n, m), np.nan)
@@ -83,7 +91,7 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         if rows.size == 0:
             return
         F_qp, names = piqp_null_space(sc.take(rows), F0[rows], opt.piqp_max_iter)
-        piqp_status[rows] = names
+        piqp_status.update(zip(rows.tolist(), names, strict=True))
         st, act = face_states(problem.take(rows), F_qp, 1e-6 * np.maximum(hi[rows], 1.0), opt)
         predict(problem, sc, rows, st, act, cand, opt, first="qp", later="qp", neighbours=False)
         got = rows[cand.solved[rows]]
@@ -162,19 +170,19 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         run_piqp(np.flatnonzero(~cand.solved & ~proven))
     _exact(problem, sc, np.flatnonzero(~cand.solved & ~proven), F_ls, proven, cand, opt)
     _best_effort(problem, sc, np.flatnonzero(proven), F_ls, unique, cand, opt)
-    never = ~np.all(np.isfinite(cand.F), axis=1)  # no proposal at all: F0 within the bounds
+    never = ~row_all(np.isfinite(cand.F))  # no proposal at all: F0 within the bounds
     cand.F[never] = np.clip(F0[never], lo[never], hi[never])
     cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)
     solved = cert.kkt_ok
-    method = np.where(solved | cert.farkas_ok, cand.method, "none")
-    method[cert.farkas_ok] = "best-effort"
+    method = np.where(solved | cert.farkas_ok, cand.method, METHOD_CODE["none"])
+    method[cert.farkas_ok] = METHOD_CODE["best-effort"]
     n_bad = int(np.sum(cert.status == "failed"))
     if n_bad:
         logger.debug("%d frame(s) not verified", n_bad)
     return Recruitment(
         F=cand.F,
         status=cert.status,
-        method=method.astype(str),
+        method=np.asarray(METHODS)[method],
         residual=cert.residual,
         multipliers=np.where(solved[:, None], cand.lam, np.nan),
         inequality_multipliers=np.where(solved[:, None], cand.eta, np.nan),
@@ -182,10 +190,18 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         farkas_z=np.where(cert.farkas_ok[:, None], cand.farkas_z, np.nan),
         F0=F0,
         rank=rank,
-        piqp_status=piqp_status.astype(str),
+        piqp_status=_names(n, piqp_status),
         piqp_max_abs_diff_N=piqp_diff,
         problem=problem,
     )
+
+
+def _names(n: int, names: dict[int, str]) -> np.ndarray:
+    """A string array of n names, "" except at the given frames."""
+    out = np.full(n, "", dtype=f"<U{max(map(len, names.values()), default=1)}")
+    if names:
+        out[list(names)] = list(names.values())
+    return out
 
 
 def _exact(problem, sc, rows, F_ls, proven, cand, opt) -> None:
@@ -226,7 +242,7 @@ def _best_effort(problem, sc, rows, F_ls, unique, cand, opt) -> None:
     if rows.size == 0 or problem.p:
         return
     cand.F[rows] = F_ls[rows]
-    cand.method[rows] = "best-effort"
+    cand.method[rows] = METHOD_CODE["best-effort"]
     multi = rows[~unique[rows]]
     if multi.size == 0:
         return

@@ -17,6 +17,44 @@ FREE, LOWER, UPPER = 0, 1, 2
 """Active-set codes of a force: free, at its lower bound, at its upper bound."""
 
 
+def row_max(x: np.ndarray) -> np.ndarray:
+    """Max over the last axis of x (n, c), 0 where c = 0, column by column.
+
+    NumPy's reductions along a short last axis cost about six times a loop over its columns
+    (elementwise on frame vectors); NaN propagates as in ``np.max``.
+    """
+    if x.shape[1] == 0:
+        return np.zeros(x.shape[0])
+    out = x[:, 0].copy()
+    for j in range(1, x.shape[1]):
+        np.maximum(out, x[:, j], out=out)
+    return out
+
+
+def row_all(x: np.ndarray) -> np.ndarray:
+    """``np.all(x, axis=1)`` for a boolean x (n, c), column by column (see :func:`row_max`)."""
+    out = np.ones(x.shape[0], dtype=bool)
+    for j in range(x.shape[1]):
+        out &= x[:, j]
+    return out
+
+
+def row_any(x: np.ndarray) -> np.ndarray:
+    """``np.any(x, axis=1)`` for a boolean x (n, c), column by column (see :func:`row_max`)."""
+    out = np.zeros(x.shape[0], dtype=bool)
+    for j in range(x.shape[1]):
+        out |= x[:, j]
+    return out
+
+
+def row_sum(x: np.ndarray) -> np.ndarray:
+    """Sum over the last axis of x (n, c), column by column (see :func:`row_max`)."""
+    out = np.zeros(x.shape[0])
+    for j in range(x.shape[1]):
+        out += x[:, j]
+    return out
+
+
 def gram(C: np.ndarray) -> np.ndarray:
     """Gram matrices C C^T of a batch C (n, c, m), shape (n, c, c).
 
@@ -114,10 +152,21 @@ class Scaled:
         self.hi = problem.upper / self.s
         self.b, self.h = problem.b, problem.h
 
+    @property
+    def problem(self):
+        """The unscaled sub-batch (taken from the parent on first use only)."""
+        if self._problem is None:
+            self._problem = self._parent.take(self._rows)
+        return self._problem
+
+    @problem.setter
+    def problem(self, value) -> None:
+        self._problem = value
+
     def take(self, rows: np.ndarray) -> Scaled:
-        """The sub-batch of the given frames."""
+        """The sub-batch of the given frames (its unscaled problem is taken lazily)."""
         out = Scaled.__new__(Scaled)
-        out.problem = self.problem.take(rows)
+        out._problem, out._parent, out._rows = None, self.problem, rows
         for name in ("s", "A", "G", "lo", "hi", "b", "h"):
             setattr(out, name, getattr(self, name)[rows])
         return out

@@ -23,8 +23,17 @@ import dataclasses
 import numpy as np
 
 from shoulder_pin.solve.certify import kkt_conditions
-from shoulder_pin.solve.linalg import FREE, LOWER, UPPER, Scaled, face_solution
+from shoulder_pin.solve.linalg import (
+    FREE,
+    LOWER,
+    UPPER,
+    Scaled,
+    face_solution,
+    row_any,
+    row_max,
+)
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
+from shoulder_pin.solve.result import METHOD_CODE
 
 
 @dataclasses.dataclass(eq=False)
@@ -33,7 +42,9 @@ class Candidates:
 
     Attributes:
         F (n, m) [N]; lam (n, k); eta (n, p); farkas_y (n, k); farkas_z (n, p): the proposal;
-        method (n,): the proposer of F; solved (n,): its KKT conditions held when offered;
+        method (n,): the proposer of F, as an index into
+        :data:`~shoulder_pin.solve.result.METHODS`; solved (n,): its KKT conditions held when
+        offered;
         state (n, m) and rows (n, p): the face of the solved frames (for their neighbours).
     """
 
@@ -56,16 +67,19 @@ class Candidates:
             eta=np.zeros((n, p)),
             farkas_y=np.full((n, k), np.nan),
             farkas_z=np.zeros((n, p)),
-            method=np.full(n, "none", dtype=object),
+            method=np.full(n, METHOD_CODE["none"], dtype=np.int8),
             solved=np.zeros(n, dtype=bool),
             state=np.zeros((n, m), dtype=np.int8),
             rows=np.zeros((n, p), dtype=bool),
         )
 
-    def offer(self, problem, idx, F, lam, eta, name, opt) -> tuple[np.ndarray, np.ndarray]:
+    def offer(
+        self, problem, idx, F, lam, eta, name, opt, sub=None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Keep the proposals of frames ``idx`` that meet the KKT conditions (unsolved ones only).
 
         F is clipped to the bounds first (a proposal may overshoot them by rounding).
+        ``sub`` is ``problem.take(idx)`` when the caller has it already.
 
         Returns:
             ok (len(idx),) and nu (len(idx), m) of the proposals.
@@ -73,16 +87,16 @@ class Candidates:
         idx = np.asarray(idx, dtype=int)
         if idx.size == 0:
             return np.zeros(0, dtype=bool), np.zeros((0, problem.m))
-        sub = problem.take(idx)
+        sub = problem.take(idx) if sub is None else sub
         F = np.clip(F, sub.lower, sub.upper)  # within bound_tol_N: checked, then exact bounds
         ok, _, nu = kkt_conditions(sub, F, lam, eta, opt)
         new = ok & ~self.solved[idx]
         j = idx[new]
         self.F[j], self.lam[j], self.eta[j] = F[new], lam[new], eta[new]
-        self.method[j] = name
+        self.method[j] = METHOD_CODE[name]
         self.solved[j] = True
-        st, act = face_states(sub.take(new), F[new], opt.bound_tol_N, opt)
-        self.state[j], self.rows[j] = st, act
+        st, act = face_states(sub, F, opt.bound_tol_N, opt)
+        self.state[j], self.rows[j] = st[new], act[new]
         return ok, nu
 
 
@@ -114,11 +128,11 @@ def neighbour_faces(solved: np.ndarray, prefer_next: bool) -> np.ndarray:
     return np.where(prev >= 0, prev, np.where(nxt < n, nxt, -1))
 
 
-def _correct(problem, F, nu, eta, state, rows, opt):
-    """One primal-dual correction of a face guess from its candidate's KKT violations."""
-    lo, hi = problem.lower, problem.upper
+def _correct(problem, idx, F, nu, eta, state, rows, opt):
+    """One primal-dual correction of a face guess (frames ``idx``) from its KKT violations."""
+    lo, hi = problem.lower[idx], problem.upper[idx]
     btol = opt.bound_tol_N
-    tiny = 1e-12 * (np.nanmax(np.abs(nu), axis=1, initial=0.0)[:, None] + 1e-300)
+    tiny = 1e-12 * (row_max(np.where(np.isnan(nu), 0.0, np.abs(nu)))[:, None] + 1e-300)
     new = state.copy()
     free = state == FREE
     new[free & (F < lo - btol)] = LOWER
@@ -127,7 +141,7 @@ def _correct(problem, F, nu, eta, state, rows, opt):
     new[(state == UPPER) & (nu > tiny)] = FREE
     new_rows = rows.copy()
     if problem.p:
-        slack = problem.h - np.einsum("npm,nm->np", problem.G, F)
+        slack = problem.h[idx] - np.einsum("npm,nm->np", problem.G[idx], F)
         new_rows[~rows & (slack < -opt.inequality_tol)] = True
         new_rows[rows & (eta < 0.0)] = False
     return new, new_rows
@@ -168,31 +182,27 @@ def predict(
             return
         sub = sc.take(rows)
         F, lam, eta = face_solution(sub, state, active, opt.rank_rtol)
-        ok, nu = cand.offer(problem, rows, F, lam, eta, first if r == 0 else later, opt)
+        name = first if r == 0 else later
+        ok, nu = cand.offer(problem, rows, F, lam, eta, name, opt, sub=sub.problem)
         if neighbours and not ok.all():
             src = neighbour_faces(cand.solved, prefer_next=r % 2 == 1)[rows]
             try_nb = ~ok & (src >= 0)
             if try_nb.any():
                 nb_state = cand.state[src[try_nb]]
                 nb_rows = cand.rows[src[try_nb]]
-                differ = np.any(nb_state != state[try_nb], axis=1) | np.any(
-                    nb_rows != active[try_nb], axis=1
-                )
+                differ = row_any(nb_state != state[try_nb]) | row_any(nb_rows != active[try_nb])
                 sel = np.flatnonzero(try_nb)[differ]
                 if sel.size:
-                    Fn, ln, en = face_solution(
-                        sc.take(rows[sel]), nb_state[differ], nb_rows[differ], opt.rank_rtol
-                    )
-                    cand.offer(problem, rows[sel], Fn, ln, en, "neighbour", opt)
+                    nb = sc.take(rows[sel])
+                    Fn, ln, en = face_solution(nb, nb_state[differ], nb_rows[differ], opt.rank_rtol)
+                    cand.offer(problem, rows[sel], Fn, ln, en, "neighbour", opt, sub=nb.problem)
         left = ~cand.solved[rows]
         if not left.any():
             return
         new_state, new_active = _correct(
-            problem.take(rows[left]), F[left], nu[left], eta[left], state[left], active[left], opt
+            problem, rows[left], F[left], nu[left], eta[left], state[left], active[left], opt
         )
-        moved = np.any(new_state != state[left], axis=1) | np.any(
-            new_active != active[left], axis=1
-        )
+        moved = row_any(new_state != state[left]) | row_any(new_active != active[left])
         if not moved.any():
             return
         idx = np.flatnonzero(left)[moved]

@@ -104,11 +104,19 @@ class RecruitmentOptions:
             raise ValueError(f"solver {self.solver!r}: must be one of {', '.join(SOLVERS)}")
 
 
+def _row_max_abs(x: np.ndarray) -> np.ndarray:
+    """Max |x| over the (short) last axis, column by column (faster than ``np.max(axis=1)``)."""
+    out = np.abs(x[:, 0]) if x.shape[1] else np.zeros(x.shape[0])
+    for j in range(1, x.shape[1]):
+        np.maximum(out, np.abs(x[:, j]), out=out)
+    return out
+
+
 def _as_frames(name: str, x, n: int, shape: tuple[int, ...]) -> np.ndarray:
     """``x`` as a float array of shape (n, *shape), broadcasting a per-problem value."""
     arr = np.asarray(x, dtype=float)
     if arr.shape == shape:
-        arr = np.broadcast_to(arr, (n, *shape))
+        arr = np.ascontiguousarray(np.broadcast_to(arr, (n, *shape)))  # fast elementwise ops
     if arr.shape != (n, *shape):
         raise RecruitmentInputError(f"{name}: shape {arr.shape}, expected {shape} or {(n, *shape)}")
     if not np.all(np.isfinite(arr)):
@@ -230,4 +238,4 @@ class RecruitmentProblem:
 
     def residual_tol(self, options: RecruitmentOptions) -> np.ndarray:
         """Per-frame tolerance on |A F - b|_inf, shape (n,)."""
-        return options.residual_tol_Nm + options.residual_tol_rel * np.max(np.abs(self.b), axis=1)
+        return options.residual_tol_Nm + options.residual_tol_rel * _row_max_abs(self.b)

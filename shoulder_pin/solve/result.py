@@ -25,6 +25,9 @@ bounds; the face of the nearest solved frame; a primal-dual correction of a gues
 null-space QP, polished on its active set; the exact active-set method; the best effort of an
 infeasible frame; nothing verified (status ``failed``)."""
 
+METHOD_CODE: dict[str, int] = {name: i for i, name in enumerate(METHODS)}
+"""Index of each proposer in :data:`METHODS` (the engine's working codes)."""
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Recruitment:
