@@ -54,10 +54,23 @@ def humerus_rotation(q: np.ndarray) -> np.ndarray:
         q: (phi, theta, psi), shape (..., 3) [rad].
 
     Returns:
-        R, shape (..., 3, 3): p_fixed = R @ p_humerus.
+        R, shape (..., 3, 3): p_fixed = R @ p_humerus (the product written out entry by entry).
     """
     q = np.asarray(q, dtype=float)
-    return rot_y(q[..., 0]) @ rot_x(q[..., 1]) @ rot_y(q[..., 2])
+    sf, cf = np.sin(q[..., 0]), np.cos(q[..., 0])
+    st, ct = np.sin(q[..., 1]), np.cos(q[..., 1])
+    sp, cp = np.sin(q[..., 2]), np.cos(q[..., 2])
+    R = np.empty((*q.shape[:-1], 3, 3))
+    R[..., 0, 0] = cf * cp - sf * ct * sp
+    R[..., 0, 1] = sf * st
+    R[..., 0, 2] = cf * sp + sf * ct * cp
+    R[..., 1, 0] = st * sp
+    R[..., 1, 1] = ct
+    R[..., 1, 2] = -st * cp
+    R[..., 2, 0] = -sf * cp - cf * ct * sp
+    R[..., 2, 1] = cf * st
+    R[..., 2, 2] = cf * ct * cp - sf * sp
+    return R
 
 
 def body_jacobian(q: np.ndarray) -> np.ndarray:

@@ -39,8 +39,22 @@ class MomentArms:
 
 
 def moment_arms(paths: MusclePaths) -> MomentArms:
-    """B, P and W for the given paths (vectorized over frames)."""
-    m_fixed = paths.moments_about_joint()  # (n, m, 3), fixed frame
-    B = np.einsum("nji,nmj->nim", paths.R_humerus, m_fixed)  # R^T m, as columns
+    """B, P and W for the given paths (vectorized over frames).
+
+    B = R^T m and W = P B are written as sums of products of frame vectors, frames last (the
+    inner loops run over the frames); B and W are (n, 3, n_muscles) views of those buffers.
+    """
+    m = np.moveaxis(np.moveaxis(paths.moments_about_joint(), -1, 0), 1, -1)  # (3, n_mus, n)
     P = projection_matrix(paths.q)
-    return MomentArms(B=B, P=P, W=P @ B, names=paths.names)
+    Rt = np.ascontiguousarray(np.moveaxis(paths.R_humerus, 0, -1))  # (3, 3, n)
+    Pt = np.ascontiguousarray(np.moveaxis(P, 0, -1))
+    B, W = np.empty(m.shape), np.empty(m.shape)  # (3, n_muscles, n)
+    for i in range(3):
+        np.multiply(Rt[0, i], m[0], out=B[i])
+        B[i] += Rt[1, i] * m[1]
+        B[i] += Rt[2, i] * m[2]
+    for i in range(3):
+        np.multiply(Pt[i, 0], B[0], out=W[i])
+        W[i] += Pt[i, 1] * B[1]
+        W[i] += Pt[i, 2] * B[2]
+    return MomentArms(B=np.moveaxis(B, -1, 0), P=P, W=np.moveaxis(W, -1, 0), names=paths.names)

@@ -16,12 +16,36 @@ import numpy as np
 
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
-from shoulder_pin.model.wrapping import SphereWrap, WrapState, wrap_sphere
+from shoulder_pin.model.wrapping import SphereWrap, WrapState, cross_rows, wrap_sphere
 
 
 def scapula_rotation(params: ModelParameters, q: np.ndarray) -> np.ndarray:
     """Rotation of the scapula, Rx(k theta), shape (..., 3, 3), for q of shape (..., 3)."""
     return rot_x(params.scapular_ratio * np.asarray(q, dtype=float)[..., 1])
+
+
+def _rotated_points(R: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """R @ p for every frame of R (..., 3, 3) and point p of (n_points, 3), frames last.
+
+    Returns:
+        Shape (3, n_points, ...): each component of each point as a contiguous array over the
+        frames (sums of products of frame vectors: no (..., n_points, 3) temporary, and the
+        inner loops run over the frames, not over the few points).
+    """
+    lead = R.shape[:-2]
+    Rt = np.ascontiguousarray(np.moveaxis(R, (-2, -1), (0, 1)))  # (3, 3, ...)
+    X = points.reshape(*points.shape, *([1] * len(lead)))  # (n_points, 3, 1, ...)
+    out = np.empty((3, points.shape[0], *lead))
+    for i in range(3):
+        np.multiply(Rt[i, 0], X[:, 0], out=out[i])
+        out[i] += Rt[i, 1] * X[:, 1]
+        out[i] += Rt[i, 2] * X[:, 2]
+    return out
+
+
+def _as_vectors(parts: np.ndarray) -> np.ndarray:
+    """A (3, n_points, ...) array seen as points (..., n_points, 3) (a view, no copy)."""
+    return np.moveaxis(np.moveaxis(parts, 1, -1), 0, -1)
 
 
 def origins_fixed(
@@ -36,17 +60,17 @@ def origins_fixed(
             W = -dL/dq); same shape as q.
     """
     Rs = scapula_rotation(params, q if scapula_q is None else scapula_q)
-    return np.einsum("...ij,mj->...mi", Rs, params.origins_scapula_m)
+    return _as_vectors(_rotated_points(Rs, params.origins_scapula_m))
 
 
 def insertions_fixed(params: ModelParameters, q: np.ndarray) -> np.ndarray:
     """Muscle insertions in the fixed frame, shape (..., n_muscles, 3) [m]."""
-    return np.einsum("...ij,mj->...mi", humerus_rotation(q), params.insertions_humerus_m)
+    return _as_vectors(_rotated_points(humerus_rotation(q), params.insertions_humerus_m))
 
 
 def sphere_centres_fixed(params: ModelParameters, q: np.ndarray) -> np.ndarray:
     """Wrapping sphere centres (they turn with the humerus), shape (..., n_muscles, 3) [m]."""
-    return np.einsum("...ij,mj->...mi", humerus_rotation(q), params.wrap_centres_humerus_m)
+    return _as_vectors(_rotated_points(humerus_rotation(q), params.wrap_centres_humerus_m))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -92,9 +116,10 @@ class MusclePaths:
         on the joint, and equal to ``T_O x d_O`` at the origin-side contact point T_O.
         """
         w = self.wrap
-        return np.cross(w.insertion, w.direction_insertion) + np.cross(
-            self.centres, w.direction_origin
-        )
+        moment = cross_rows(_frames_last(w.insertion), _frames_last(w.direction_insertion))
+        if np.any(self.centres):
+            moment += cross_rows(_frames_last(self.centres), _frames_last(w.direction_origin))
+        return _as_vectors(moment)
 
     def force_directions(self, side: str) -> np.ndarray:
         """Unit direction of each muscle's force on the humerus, (n, n_muscles, 3), fixed frame.
@@ -108,6 +133,11 @@ class MusclePaths:
         if side == "insertion":
             return self.wrap.direction_insertion
         raise ValueError(f"force side {side!r}: must be 'origin' or 'insertion'")
+
+
+def _frames_last(v: np.ndarray) -> np.ndarray:
+    """Points (n, n_points, 3) as a (3, n_points, n) view (contiguous for this module's arrays)."""
+    return np.moveaxis(np.moveaxis(v, -1, 0), 1, -1)
 
 
 def muscle_paths(
@@ -139,9 +169,17 @@ def muscle_paths(
     """
     q2 = np.atleast_2d(np.asarray(q, dtype=float))
     sq = None if scapula_q is None else np.atleast_2d(np.asarray(scapula_q, dtype=float))
-    centres = sphere_centres_fixed(params, q2)
-    origins = origins_fixed(params, q2, sq) - centres
-    insertions = insertions_fixed(params, q2) - centres
+    R = humerus_rotation(q2)
+    Rs = scapula_rotation(params, q2 if sq is None else sq)
+    origins = _rotated_points(Rs, params.origins_scapula_m)
+    insertions = _rotated_points(R, params.insertions_humerus_m)
+    if np.any(params.wrap_centres_humerus_m):
+        centres = _rotated_points(R, params.wrap_centres_humerus_m)
+        origins -= centres
+        insertions -= centres
+    else:
+        centres = np.zeros_like(origins)
+    centres, origins, insertions = (_as_vectors(v) for v in (centres, origins, insertions))
     wrap = wrap_sphere(
         origins,
         insertions,
@@ -152,7 +190,7 @@ def muscle_paths(
     )
     return MusclePaths(
         q=q2,
-        R_humerus=humerus_rotation(q2),
+        R_humerus=R,
         wrap=wrap,
         names=params.muscle_names,
         centres=centres,

@@ -130,11 +130,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _rotate_in_plane(u: np.ndarray, n: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotate unit vectors u (perpendicular to n) by ``angle`` about n."""
-    return u * np.cos(angle)[..., None] + np.cross(n, u) * np.sin(angle)[..., None]
-
-
 def _fallback_normal(u_origin: np.ndarray, preferred: np.ndarray) -> np.ndarray:
     """Unit normal perpendicular to u_origin, closest to ``preferred`` (else to z)."""
     pref = np.broadcast_to(preferred, u_origin.shape)
@@ -186,6 +181,31 @@ def _break_ties(
     return np.moveaxis(n, 0, axis)
 
 
+def _check_outside(label, dist, pts, r, names, start, shape, order) -> None:
+    """Raise WrappingError naming the first sample where a point is not outside its sphere.
+
+    ``dist``, ``pts`` (component first) and ``r`` are a block of the flattened samples that
+    starts at flat index ``start`` of the samples flattened in the axis order ``order``.
+    """
+    bad = ~(dist > r) | ~(dist < np.inf) | ~(r > 0) | ~(r < np.inf)
+    if not bad.any():
+        return
+    bad = bad | ~np.all(np.isfinite(pts), axis=0)
+    k = int(np.argmax(bad))
+    flat = np.unravel_index(start + k, tuple(shape[ax] for ax in order)) if shape else ()
+    where = tuple(int(flat[order.index(ax)]) for ax in range(len(shape)))
+    who = f" of muscle {names[where[-1]]}" if names and len(where) else ""
+    raise WrappingError(
+        f"the {label}{who} at sample {where} is {dist[k]:.6g} m from the sphere"
+        f" centre, not outside its sphere of radius {r[k]:.6g} m"
+        " (points must lie outside their wrapping sphere, radius > 0, all finite)"
+    )
+
+
+BLOCK = 4096
+"""Samples computed together: the temporaries of a block stay in the processor's cache."""
+
+
 def wrap_sphere(
     origin: np.ndarray,
     insertion: np.ndarray,
@@ -197,6 +217,10 @@ def wrap_sphere(
     previous: WrapState | None = None,
 ) -> SphereWrap:
     """Shortest path from ``origin`` to ``insertion`` over a sphere of ``radius`` centred at 0.
+
+    Computed component by component (x, y and z as separate contiguous arrays, no temporary of
+    shape (..., 3)), in blocks of :data:`BLOCK` samples that stay in the cache; the vector
+    attributes of the result are (..., 3) views of component-first buffers.
 
     Args:
         origin: O, shape (..., 3) [m], in any frame whose origin is the sphere's centre.
@@ -218,64 +242,142 @@ def wrap_sphere(
     Raises:
         WrappingError: a point lies inside (or on) its sphere, or is not finite.
     """
-    O = np.asarray(origin, dtype=float)
-    I = np.asarray(insertion, dtype=float)
-    shape = np.broadcast_shapes(O.shape[:-1], I.shape[:-1], np.shape(radius))
-    O = np.broadcast_to(O, (*shape, 3))
-    I = np.broadcast_to(I, (*shape, 3))
-    r = np.broadcast_to(np.asarray(radius, dtype=float), shape)
-    a = np.linalg.norm(O, axis=-1)
-    b = np.linalg.norm(I, axis=-1)
-    for label, dist, pts in (("origin", a, O), ("insertion", b, I)):
-        bad = ~(dist > r) | ~np.all(np.isfinite(pts), axis=-1) | ~np.isfinite(r) | ~(r > 0)
-        if bad.any():
-            where = tuple(int(i) for i in np.argwhere(bad)[0])
-            who = f" of muscle {names[where[-1]]}" if names and len(where) else ""
-            raise WrappingError(
-                f"the {label}{who} at sample {where} is {dist[where]:.6g} m from the sphere"
-                f" centre, not outside its sphere of radius {r[where]:.6g} m"
-                " (points must lie outside their wrapping sphere, radius > 0, all finite)"
-            )
-    uo = O / a[..., None]
-    ui = I / b[..., None]
-    cross = np.cross(uo, ui)
-    sin_g = np.linalg.norm(cross, axis=-1)
-    cos_g = np.sum(uo * ui, -1)
+    O_in = np.asarray(origin, dtype=float)
+    I_in = np.asarray(insertion, dtype=float)
+    shape = np.broadcast_shapes(O_in.shape[:-1], I_in.shape[:-1], np.shape(radius))
+    size = int(np.prod(shape))
+    # Flatten the samples in the origins' memory order (free for component-first buffers).
+    O3 = np.moveaxis(np.broadcast_to(O_in, (*shape, 3)), -1, 0)
+    order = sorted(range(len(shape)), key=lambda ax: -abs(O3.strides[ax + 1]))
+    perm = (0, *(ax + 1 for ax in order))
+    O = O3.transpose(perm).reshape(3, size)
+    I = np.moveaxis(np.broadcast_to(I_in, (*shape, 3)), -1, 0).transpose(perm).reshape(3, size)
+    r_full = np.broadcast_to(np.asarray(radius, dtype=float), shape)
+    r = r_full.transpose(order).reshape(size)
+    flat_shape = tuple(shape[ax] for ax in order)
+    back = tuple(np.argsort(order))
+    out = _Buffers.empty(size)
+    fallback = np.asarray(fallback_normal, dtype=float)
+
+    def samples(buf: np.ndarray) -> np.ndarray:  # flat samples back to the sample shape
+        return buf.reshape(flat_shape).transpose(back)
+
+    def vec(buf: np.ndarray) -> np.ndarray:
+        return np.moveaxis(
+            buf.reshape(3, *flat_shape).transpose((0, *(a + 1 for a in back))), 0, -1
+        )
+
+    for start in range(0, size, BLOCK):
+        sl = slice(start, min(start + BLOCK, size))
+        _wrap_block(O[:, sl], I[:, sl], r[sl], out, sl, fallback, names, shape, order)
+    if continuous_axis is not None and shape and out.collinear.any():
+        # A tie (every plane through the line is shortest): the neighbouring frame's plane.
+        uo = O / np.sqrt(np.sum(O * O, axis=0))
+        n = _break_ties(
+            vec(out.n),
+            samples(out.collinear),
+            vec(uo),
+            continuous_axis % len(shape),
+            None if previous is None else previous.normal,
+        )
+        idx = np.flatnonzero(out.collinear)
+        out.n[:, idx] = np.moveaxis(n, -1, 0).transpose(perm).reshape(3, size)[:, idx]
+        _tangents(O[:, idx], I[:, idx], r[idx], uo[:, idx], out, idx)
+    return SphereWrap(
+        origin=np.broadcast_to(O_in, (*shape, 3)),
+        insertion=np.broadcast_to(I_in, (*shape, 3)),
+        radius=r_full,
+        length=samples(out.length),
+        wrapped=samples(out.wrapped),
+        normal=vec(out.n),
+        tangent_origin=vec(out.t_o),
+        tangent_insertion=vec(out.t_i),
+        arc_angle=samples(out.arc),
+        direction_insertion=vec(out.d_ins),
+        direction_origin=vec(out.d_org),
+    )
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Buffers:
+    """The outputs of :func:`wrap_sphere` over the flattened samples (vectors component first)."""
+
+    n: np.ndarray
+    t_o: np.ndarray
+    t_i: np.ndarray
+    d_ins: np.ndarray
+    d_org: np.ndarray
+    length: np.ndarray
+    arc: np.ndarray
+    wrapped: np.ndarray
+    collinear: np.ndarray
+
+    @classmethod
+    def empty(cls, size: int) -> _Buffers:
+        vectors = [np.empty((3, size)) for _ in range(5)]
+        scalars = [np.empty(size), np.empty(size)]
+        flags = [np.empty(size, dtype=bool), np.empty(size, dtype=bool)]
+        return cls(*vectors, *scalars, *flags)
+
+
+def _wrap_block(O, I, r, out, sl, fallback, names, shape, order) -> None:
+    """Fill ``out`` at the samples ``sl`` (a block): plane, arc, wrap state, tangents, length."""
+    ox, oy, oz = O
+    ix, iy, iz = I
+    a = np.sqrt(ox * ox + oy * oy + oz * oz)
+    b = np.sqrt(ix * ix + iy * iy + iz * iz)
+    _check_outside("origin", a, O, r, names, sl.start, shape, order)
+    _check_outside("insertion", b, I, r, names, sl.start, shape, order)
+    uo = O / a
+    ui = I / b
+    c = cross_rows(uo, ui)
+    sin_g = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
+    cos_g = uo[0] * ui[0] + uo[1] * ui[1] + uo[2] * ui[2]
     collinear = sin_g < COLLINEAR_TOL
-    safe = np.where(collinear[..., None], 1.0, sin_g[..., None])
-    n = np.where(collinear[..., None], _fallback_normal(uo, fallback_normal), cross / safe)
-    alpha_o = np.arccos(r / a)
-    alpha_i = np.arccos(r / b)
+    out.collinear[sl] = collinear
+    np.divide(c, np.where(collinear, 1.0, sin_g), out=out.n[:, sl])
+    if collinear.any():  # the fallback plane (the caller may then take a neighbour's)
+        k = np.flatnonzero(collinear)
+        n_fb = _fallback_normal(np.moveaxis(uo[:, k], 0, -1), fallback)
+        out.n[:, sl.start + k] = np.moveaxis(n_fb, -1, 0)
     # The angle from O to I about the raw normal, in [0, pi]. Not from n . cross: at a collinear
     # pose the fallback normal is perpendicular to a cross product of rounding size, whose sign
     # would make an antipodal pose -pi (a straight path through the sphere).
-    gamma = np.arctan2(sin_g, cos_g)
-    wrapped = gamma - alpha_o - alpha_i > 0.0
-    if continuous_axis is not None and shape and collinear.any():
-        ax = continuous_axis % len(shape)
-        n = _break_ties(n, collinear, uo, ax, None if previous is None else previous.normal)
-    arc = np.where(wrapped, gamma - alpha_o - alpha_i, 0.0)
-    t_o = r[..., None] * _rotate_in_plane(uo, n, alpha_o)
-    t_i = r[..., None] * _rotate_in_plane(ui, n, -alpha_i)
-    seg_o = np.sqrt(a**2 - r**2)
-    seg_i = np.sqrt(b**2 - r**2)
-    straight = np.linalg.norm(I - O, axis=-1)
-    length = np.where(wrapped, seg_o + seg_i + r * arc, straight)
-    straight_dir = (O - I) / np.where(straight > 0, straight, 1.0)[..., None]
-    d_ins = np.where(wrapped[..., None], (t_i - I) / seg_i[..., None], straight_dir)
-    d_org = np.where(wrapped[..., None], (O - t_o) / seg_o[..., None], straight_dir)
-    t_o = np.where(wrapped[..., None], t_o, I)
-    t_i = np.where(wrapped[..., None], t_i, I)
-    return SphereWrap(
-        origin=O,
-        insertion=I,
-        radius=r,
-        length=length,
-        wrapped=wrapped,
-        normal=n,
-        tangent_origin=t_o,
-        tangent_insertion=t_i,
-        arc_angle=arc,
-        direction_insertion=d_ins,
-        direction_origin=d_org,
+    arc = np.arctan2(sin_g, cos_g) - np.arccos(r / a) - np.arccos(r / b)
+    wrapped = arc > 0.0
+    out.wrapped[sl] = wrapped
+    out.arc[sl] = np.where(wrapped, arc, 0.0)
+    _tangents(O, I, r, uo, out, sl, ui=ui, a=a, b=b)
+
+
+def _tangents(O, I, r, uo, out, at, ui=None, a=None, b=None) -> None:
+    """Tangent points, directions and length at the samples ``at`` (slice or indices) of ``out``.
+
+    Needs the plane normal, the arc and the wrap state already in ``out`` at those samples.
+    """
+    a = np.sqrt(np.sum(O * O, axis=0)) if a is None else a
+    b = np.sqrt(np.sum(I * I, axis=0)) if b is None else b
+    ui = I / b if ui is None else ui
+    n, wrapped, r2 = out.n[:, at], out.wrapped[at], r * r
+    seg_o = np.sqrt(a * a - r2)
+    seg_i = np.sqrt(b * b - r2)
+    # u rotated in the plane by +-alpha: cos(alpha) = r / |P|, sin(alpha) = seg / |P|.
+    wo = cross_rows(n, uo) * (seg_o / a)
+    wi = cross_rows(n, ui) * (seg_i / b)
+    d = O - I
+    straight = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    straight_dir = d / np.where(straight > 0, straight, 1.0)
+    t_o = r * (uo * (r / a) + wo)
+    t_i = r * (ui * (r / b) - wi)
+    out.d_ins[:, at] = np.where(wrapped, (t_i - I) / np.where(wrapped, seg_i, 1.0), straight_dir)
+    out.d_org[:, at] = np.where(wrapped, (O - t_o) / np.where(wrapped, seg_o, 1.0), straight_dir)
+    out.t_o[:, at] = np.where(wrapped, t_o, I)
+    out.t_i[:, at] = np.where(wrapped, t_i, I)
+    out.length[at] = np.where(wrapped, seg_o + seg_i + r * out.arc[at], straight)
+
+
+def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The cross products u x v of component-first arrays (3, ...)."""
+    return np.stack(
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
     )
