@@ -2,13 +2,11 @@
 
 This is the one place that strings the steps together (see the data flow in the README).
 
-Everything is vectorized over frames: Pinocchio's RNEA of the rigid arm in one
-``pin.rneaInParallel`` call, the recruitment by the batched engine of :mod:`shoulder_pin.solve`
-(PIQP only on the frames its batched proposers leave, or on every QP frame with
-``RecruitmentOptions(solver="piqp")``). Memory is linear in the
-number of frames; :func:`analyze_chunks` and :func:`analyze_to_csv` process long inputs in chunks
-(a collinear frame at a chunk boundary takes its plane from the previous chunk) and give the same
-numbers as one :func:`analyze` call.
+Everything is vectorized over frames: RNEA in one ``pin.rneaInParallel`` call, the muscle geometry
+(compiled by numba where installed), the batched recruitment of :mod:`shoulder_pin.solve` (PIQP
+only on frames its proposers leave, or on every QP frame with ``solver="piqp"``). Memory is linear
+in frames; :func:`analyze_chunks` and :func:`analyze_to_csv` process long inputs in chunks (a
+collinear frame at a chunk boundary takes the previous chunk's plane), as one :func:`analyze` call.
 """
 
 from __future__ import annotations
@@ -77,6 +75,7 @@ def analyze(
     wrap_state: WrapState | None = None,
     strict: bool = False,
     loads: Sequence[ExternalLoad] = (),
+    kernel: str = "auto",
 ) -> Results:
     """Muscle forces and joint reaction along a motion.
 
@@ -94,6 +93,7 @@ def analyze(
         strict: raise instead of returning when a frame is not solved.
         loads: external loads (forces at a point of a segment, moments), constant or with one
             row per frame of the motion; applied through RNEA's external forces.
+        kernel: "auto" (numba's compiled kernels where installed), "numpy" or "numba".
 
     Returns:
         The results table and its parts; frames that are not solved carry their status
@@ -131,7 +131,7 @@ def analyze(
         M, Q = chain.dynamics.M, chain.dynamics.Q
     _check_finite(motion, M if Q is None else np.concatenate([M, Q], axis=1))
     clock.lap("dynamics")
-    paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state)
+    paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state, kernel=kernel)
     arms = moment_arms(paths)
     if Q is None:
         Q = np.einsum("nij,nj->ni", arms.P, M)

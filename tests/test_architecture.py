@@ -42,6 +42,7 @@ LAZY_VIZ = {"paper", "studies", "cli"}
 # Third-party packages that only one room may import.
 OWNED_BY: dict[str, set[str]] = {
     "piqp": {"solve"},
+    "numba": {"model", "solve"},
     "meshcat": {"viz"},
     "matplotlib": {"viz"},
     "tornado": {"viz"},

@@ -122,3 +122,13 @@ def test_chunks_give_the_same_paths_as_one_call(through_collinear):
     second = muscle_paths(p, q[HALF_SPAN:], continuous=True, previous=first.wrap.end_state())
     assert np.array_equal(second.wrap.normal, paths.wrap.normal[HALF_SPAN:])
     assert np.array_equal(second.lengths_m, paths.lengths_m[HALF_SPAN:])
+
+
+def test_the_compiled_kernel_leaves_the_collinear_pose_to_the_numpy_path(through_collinear):
+    """With a collinear frame in the motion, kernel="numba" gives the NumPy path's tie-breaking."""
+    pytest.importorskip("numba")
+    p, _, paths, _, _, _ = through_collinear
+    fast = muscle_paths(p, paths.q, continuous=True, kernel="numba")
+    ref = muscle_paths(p, paths.q, continuous=True, kernel="numpy")
+    assert fast.compiled_arms is None
+    assert np.array_equal(fast.wrap.normal, ref.wrap.normal)

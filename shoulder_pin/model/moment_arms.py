@@ -44,8 +44,12 @@ def moment_arms(paths: MusclePaths) -> MomentArms:
     B = R^T m and W = P B are written as sums of products of frame vectors, frames last (the
     inner loops run over the frames); B and W are (n, 3, n_muscles) views of those buffers.
     """
-    m = np.moveaxis(np.moveaxis(paths.moments_about_joint(), -1, 0), 1, -1)  # (3, n_mus, n)
     P = projection_matrix(paths.q)
+    if paths.compiled_arms is not None:
+        return MomentArms(
+            B=paths.compiled_arms[0], P=P, W=paths.compiled_arms[1], names=paths.names
+        )
+    m = np.moveaxis(np.moveaxis(paths.moments_about_joint(), -1, 0), 1, -1)  # (3, n_mus, n)
     Rt = np.ascontiguousarray(np.moveaxis(paths.R_humerus, 0, -1))  # (3, 3, n)
     Pt = np.ascontiguousarray(np.moveaxis(P, 0, -1))
     B, W = np.empty(m.shape), np.empty(m.shape)  # (3, n_muscles, n)

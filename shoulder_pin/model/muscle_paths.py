@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from shoulder_pin.model.geometry_kernel import muscle_geometry, use_numba
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.model.wrapping import SphereWrap, WrapState, cross_rows, wrap_sphere
@@ -92,6 +93,8 @@ class MusclePaths:
     wrap: SphereWrap
     names: tuple[str, ...]
     centres: np.ndarray
+    compiled_arms: tuple[np.ndarray, np.ndarray] | None = None
+    """B and W (n, 3, n_muscles) from the compiled kernel, when it computed these paths."""
 
     @property
     def lengths_m(self) -> np.ndarray:
@@ -147,6 +150,7 @@ def muscle_paths(
     continuous: bool = True,
     scapula_q: np.ndarray | None = None,
     previous: WrapState | None = None,
+    kernel: str = "auto",
 ) -> MusclePaths:
     """Compute the muscle paths for humerus angles q.
 
@@ -160,6 +164,9 @@ def muscle_paths(
         scapula_q: angles that set the scapula (default: the rhythm follows q).
         previous: with ``continuous``, the wrap state of the frame before q[0]
             (``paths.wrap.end_state()`` of the previous chunk), so that chunks join seamlessly.
+        kernel: ``"auto"`` (the compiled geometry where numba is installed and applies),
+            ``"numpy"`` or ``"numba"`` (:mod:`shoulder_pin.model.geometry_kernel`); the same
+            paths either way.
 
     Returns:
         The paths (frames on the first axis).
@@ -170,6 +177,9 @@ def muscle_paths(
     q2 = np.atleast_2d(np.asarray(q, dtype=float))
     sq = None if scapula_q is None else np.atleast_2d(np.asarray(scapula_q, dtype=float))
     R = humerus_rotation(q2)
+    geo = muscle_geometry(params, q2, R) if sq is None and use_numba(kernel) else None
+    if geo is not None:
+        return _compiled_paths(params, q2, R, geo)
     Rs = scapula_rotation(params, q2 if sq is None else sq)
     origins = _rotated_points(Rs, params.origins_scapula_m)
     insertions = _rotated_points(R, params.insertions_humerus_m)
@@ -194,4 +204,37 @@ def muscle_paths(
         wrap=wrap,
         names=params.muscle_names,
         centres=centres,
+    )
+
+
+def _compiled_paths(
+    params: ModelParameters, q: np.ndarray, R: np.ndarray, geo: dict
+) -> MusclePaths:
+    """MusclePaths over the compiled kernel's buffers (views in the NumPy path's layouts)."""
+
+    def vec(buf: np.ndarray) -> np.ndarray:  # (3, m, n) -> (n, m, 3)
+        return buf.transpose(2, 1, 0)
+
+    v = geo["vectors"]
+    shape = (q.shape[0], len(params.muscle_names))
+    wrap = SphereWrap(
+        origin=vec(v[0]),
+        insertion=vec(v[1]),
+        radius=np.broadcast_to(np.asarray(params.wrap_radii_m, dtype=float), shape),
+        length=geo["length"].T,
+        wrapped=geo["wrapped"].T,
+        normal=vec(v[2]),
+        tangent_origin=vec(v[3]),
+        tangent_insertion=vec(v[4]),
+        arc_angle=geo["arc"].T,
+        direction_insertion=vec(v[5]),
+        direction_origin=vec(v[6]),
+    )
+    return MusclePaths(
+        q=q,
+        R_humerus=R,
+        wrap=wrap,
+        names=params.muscle_names,
+        centres=np.zeros((*shape, 3)),
+        compiled_arms=(geo["B"].transpose(2, 0, 1), geo["W"].transpose(2, 0, 1)),
     )
