@@ -54,7 +54,7 @@ def spec(samples: int, frames: int, chunk_size: int) -> dict:
     }
 
 
-def timed_run(workers: int, s: dict, tmp: Path) -> tuple[float, float, float]:
+def timed_run(workers: int, s: dict, tmp: Path, label: str = "") -> tuple[float, float, float]:
     """One study on a started, warmed-up local cluster of ``workers`` processes.
 
     Returns:
@@ -71,7 +71,7 @@ def timed_run(workers: int, s: dict, tmp: Path) -> tuple[float, float, float]:
         study(warm, client, out=tmp / f"warm{workers}", figures=False)
         cpu0 = client.run(time.process_time)
         t0 = time.perf_counter()
-        study(s, client, out=tmp / f"run{workers}", figures=False)
+        study(s, client, out=tmp / f"run{workers}{label}", figures=False)
         wall = time.perf_counter() - t0
         cpu1 = client.run(time.process_time)
         cpu = sum(cpu1[w] - cpu0[w] for w in cpu0)
@@ -108,7 +108,7 @@ def main() -> None:
         )
         if args.full:
             full = spec(TARGET_SAMPLES, args.frames, args.chunk_size)
-            tf = timed_run(2, full, tmp)
+            tf, _, _ = timed_run(2, full, tmp, label="-full")
             print(
                 f"10 000 samples on 2 workers, measured: {tf:.0f} s"
                 f" = {TARGET_SAMPLES / tf:.1f} samples/s"

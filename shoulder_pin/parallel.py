@@ -27,7 +27,7 @@ def _analyze_part(job: tuple) -> Results:
         _WORKER_ARM[:] = [params, ArmModel(params)]
     state = None
     if before_q is not None:
-        state = muscle_paths(params, before_q[None], continuous=True).wrap.end_state()
+        state = muscle_paths(params, before_q[None], continuous=True).end_state()
     return analyze(motion, params, arm=_WORKER_ARM[1], wrap_state=state, **kwargs)
 
 

@@ -177,7 +177,7 @@ def analyze(
         cone=cone,
         com_acceleration=acc,
         constraint_form=form,
-        wrap_end_state=paths.wrap.end_state() if continuous else None,
+        wrap_end_state=paths.end_state() if continuous else None,
         tau_elbow=None if chain is None or arm.n_distal == 0 else chain.dynamics.tau_distal,
         arm_notes=() if chain is None else chain.notes,
     )

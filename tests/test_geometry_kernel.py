@@ -25,17 +25,7 @@ if os.environ.get("CI"):
 else:
     pytest.importorskip("numba")
 
-FIELDS = (
-    "origin",
-    "insertion",
-    "length",
-    "normal",
-    "tangent_origin",
-    "tangent_insertion",
-    "arc_angle",
-    "direction_insertion",
-    "direction_origin",
-)
+FIELDS = ("length", "arc_angle", "direction_insertion", "direction_origin")
 
 
 def _both(params, q):
@@ -45,18 +35,36 @@ def _both(params, q):
 
 
 def _assert_equal_paths(fast, ref):
-    assert fast.compiled_arms is not None and ref.compiled_arms is None
+    assert fast.compiled is not None and ref.compiled is None
     assert np.array_equal(fast.wrapped, ref.wrapped)
+    c = fast.compiled
+    compiled = {
+        "length": c.length,
+        "arc_angle": c.arc,
+        "direction_insertion": c.direction_insertion,
+        "direction_origin": c.direction_origin,
+    }
     for name in FIELDS:
-        a, b = getattr(fast.wrap, name), getattr(ref.wrap, name)
+        a, b = compiled[name], getattr(ref.wrap, name)
         assert a.shape == b.shape, name
         scale = max(float(np.max(np.abs(b))), 1e-300)
         assert np.max(np.abs(a - b)) <= 1e-13 * scale, name
+    assert np.max(np.abs(fast.lengths_m - ref.lengths_m)) <= 1e-13 * np.max(ref.lengths_m)
+    for side in ("origin", "insertion"):
+        assert np.allclose(
+            fast.force_directions(side), ref.force_directions(side), rtol=0, atol=1e-15
+        )
     arms_fast, arms_ref = moment_arms(fast), moment_arms(ref)
     for name in ("B", "W", "P"):
         a, b = getattr(arms_fast, name), getattr(arms_ref, name)
+        assert a.shape == b.shape, name
         assert np.max(np.abs(a - b)) <= 1e-13 * np.max(np.abs(b)), name
-    assert np.allclose(fast.moments_about_joint(), ref.moments_about_joint(), rtol=0, atol=1e-15)
+    # the full wrap (tangent points, normals) computed on demand is the NumPy path's
+    for name in ("normal", "tangent_origin", "tangent_insertion", "origin", "insertion"):
+        assert np.array_equal(getattr(fast.wrap, name), getattr(ref.wrap, name)), name
+    end_fast, end_ref = fast.end_state(), ref.end_state()
+    assert np.array_equal(end_fast.normal, end_ref.normal)
+    assert np.array_equal(end_fast.wrapped, end_ref.wrapped)
 
 
 @pytest.mark.parametrize("name", list(MOVEMENTS))
@@ -90,7 +98,7 @@ def test_off_centre_spheres_take_the_numpy_path():
     q = builtin_motion("slow-abduction", n_frames=50).q
     fast = muscle_paths(off, q, kernel="numba")
     ref = muscle_paths(off, q, kernel="numpy")
-    assert fast.compiled_arms is None
+    assert fast.compiled is None
     assert np.array_equal(fast.lengths_m, ref.lengths_m)
 
 
@@ -112,7 +120,7 @@ def test_without_numba_auto_runs_numpy_and_numba_is_refused(monkeypatch):
     monkeypatch.setattr(geometry_kernel, "numba_available", lambda: False)
     q = builtin_motion("slow-abduction", n_frames=30).q
     params = load_parameters()
-    assert muscle_paths(params, q, kernel="auto").compiled_arms is None
+    assert muscle_paths(params, q, kernel="auto").compiled is None
     with pytest.raises(ValueError, match=r"shoulder-pin\[fast\]"):
         muscle_paths(params, q, kernel="numba")
     with pytest.raises(ValueError, match="kernel 'cuda'"):

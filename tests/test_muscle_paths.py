@@ -130,5 +130,5 @@ def test_the_compiled_kernel_leaves_the_collinear_pose_to_the_numpy_path(through
     p, _, paths, _, _, _ = through_collinear
     fast = muscle_paths(p, paths.q, continuous=True, kernel="numba")
     ref = muscle_paths(p, paths.q, continuous=True, kernel="numpy")
-    assert fast.compiled_arms is None
+    assert fast.compiled is None
     assert np.array_equal(fast.wrap.normal, ref.wrap.normal)

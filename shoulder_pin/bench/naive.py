@@ -106,7 +106,7 @@ def analyze_naive(
         M = arm.body_moments(q, qd, qdd)
         acc = arm.com_acceleration_pinocchio(q, qd, qdd)
         paths = muscle_paths(params, q, continuous=True, previous=state)
-        state = paths.wrap.end_state()
+        state = paths.end_state()
         B = moment_arms(paths).B[0]
         F[k], status[k] = recruit_frame(B, M, e, lo, hi, qp, opt)
         R[k] = joint_reaction(

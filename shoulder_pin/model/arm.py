@@ -320,8 +320,15 @@ class ArmModel:
     ) -> np.ndarray:
         """COM acceleration R (dw x c + w x (w x c)); R (n, 3, 3), w, dw (n, 3) [m/s^2]."""
         c = self.com_humerus_m
-        a_body = np.cross(dw_body, c) + np.cross(w_body, np.cross(w_body, c))
-        return np.einsum("nij,nj->ni", R_humerus, a_body)
+        wx, wy, wz = w_body[:, 0], w_body[:, 1], w_body[:, 2]
+        ux, uy, uz = wy * c[2] - wz * c[1], wz * c[0] - wx * c[2], wx * c[1] - wy * c[0]  # w x c
+        ax = dw_body[:, 1] * c[2] - dw_body[:, 2] * c[1] + wy * uz - wz * uy
+        ay = dw_body[:, 2] * c[0] - dw_body[:, 0] * c[2] + wz * ux - wx * uz
+        az = dw_body[:, 0] * c[1] - dw_body[:, 1] * c[0] + wx * uy - wy * ux
+        out = np.empty((R_humerus.shape[0], 3))
+        for i in range(3):
+            out[:, i] = R_humerus[:, i, 0] * ax + R_humerus[:, i, 1] * ay + R_humerus[:, i, 2] * az
+        return out
 
     def com_acceleration_pinocchio(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray

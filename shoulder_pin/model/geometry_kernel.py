@@ -14,6 +14,7 @@ package runs the NumPy path.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -45,8 +46,9 @@ def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length
     Stage 0 writes sin(gamma), cos(gamma), r/|O| and r/|I| into ``angles`` (4, m, n), which the
     caller turns into the arc angle with the NumPy path's formula (in ``arc``); stage 1 does
     the rest:
-    ``vec`` (7, 3, m, n) gets the origin, insertion, normal, tangent points and directions at
-    the insertion and origin; ``length`` and ``wrap`` (m, n), B and W (3, m, n). A sample with
+    ``vec`` (2, 3, m, n) gets the directions at the insertion and at the origin; ``length``
+    and ``wrap`` (m, n), B and W (3, m, n) (the few outputs the pipeline needs: fewer streams
+    of stores, which bound the loop's speed). A sample with
     a point not outside its sphere, not finite, or collinear is counted (then nothing is used).
     """
     m, n = origins.shape[0], R.shape[2]
@@ -65,8 +67,9 @@ def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length
             iz = R[2, 0, j] * p0 + R[2, 1, j] * p1 + R[2, 2, j] * p2
             a = math.sqrt(ox * ox + oy * oy + oz * oz)
             b = math.sqrt(ix * ix + iy * iy + iz * iz)
-            uox, uoy, uoz = ox / a, oy / a, oz / a
-            uix, uiy, uiz = ix / b, iy / b, iz / b
+            inv_a, inv_b = 1.0 / a, 1.0 / b
+            uox, uoy, uoz = ox * inv_a, oy * inv_a, oz * inv_a
+            uix, uiy, uiz = ix * inv_b, iy * inv_b, iz * inv_b
             cx = uoy * uiz - uoz * uiy
             cy = uoz * uix - uox * uiz
             cz = uox * uiy - uoy * uix
@@ -76,14 +79,15 @@ def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length
             bad += 0 if ok else 1
             if stage == 0:
                 angles[0, i, j], angles[1, i, j] = sin_g, cos_g
-                angles[2, i, j], angles[3, i, j] = r / a, r / b
+                angles[2, i, j], angles[3, i, j] = r * inv_a, r * inv_b
                 continue
-            nx, ny, nz = cx / sin_g, cy / sin_g, cz / sin_g
+            inv_s = 1.0 / sin_g
+            nx, ny, nz = cx * inv_s, cy * inv_s, cz * inv_s
             w = arc[i, j] > 0.0
             seg_o = math.sqrt(a * a - r * r)
             seg_i = math.sqrt(b * b - r * r)
-            co, so = r / a, seg_o / a
-            ci, si = r / b, seg_i / b
+            co, so = r * inv_a, seg_o * inv_a
+            ci, si = r * inv_b, seg_i * inv_b
             # tangent points: u rotated by +alpha_o (origin) and -alpha_i (insertion) about n
             tox = r * (uox * co + (ny * uoz - nz * uoy) * so)
             toy = r * (uoy * co + (nz * uox - nx * uoz) * so)
@@ -99,19 +103,10 @@ def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length
             dix = (tix - ix) * inv_i if w else dx * inv
             diy = (tiy - iy) * inv_i if w else dy * inv
             diz = (tiz - iz) * inv_i if w else dz * inv
-            vec[0, 0, i, j], vec[0, 1, i, j], vec[0, 2, i, j] = ox, oy, oz
-            vec[1, 0, i, j], vec[1, 1, i, j], vec[1, 2, i, j] = ix, iy, iz
-            vec[2, 0, i, j], vec[2, 1, i, j], vec[2, 2, i, j] = nx, ny, nz
-            vec[3, 0, i, j] = tox if w else ix
-            vec[3, 1, i, j] = toy if w else iy
-            vec[3, 2, i, j] = toz if w else iz
-            vec[4, 0, i, j] = tix if w else ix
-            vec[4, 1, i, j] = tiy if w else iy
-            vec[4, 2, i, j] = tiz if w else iz
-            vec[5, 0, i, j], vec[5, 1, i, j], vec[5, 2, i, j] = dix, diy, diz
-            vec[6, 0, i, j] = (ox - tox) * inv_o if w else dx * inv
-            vec[6, 1, i, j] = (oy - toy) * inv_o if w else dy * inv
-            vec[6, 2, i, j] = (oz - toz) * inv_o if w else dz * inv
+            vec[0, 0, i, j], vec[0, 1, i, j], vec[0, 2, i, j] = dix, diy, diz
+            vec[1, 0, i, j] = (ox - tox) * inv_o if w else dx * inv
+            vec[1, 1, i, j] = (oy - toy) * inv_o if w else dy * inv
+            vec[1, 2, i, j] = (oz - toz) * inv_o if w else dz * inv
             length[i, j] = seg_o + seg_i + r * arc[i, j] if w else straight
             wrap[i, j] = w
             # moment per unit tension I x d_I (fixed frame), B = R^T m, W = P B (P = J^T)
@@ -156,7 +151,26 @@ def use_numba(kernel: str) -> bool:
     return False
 
 
-def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> dict[str, np.ndarray] | None:
+@dataclasses.dataclass(frozen=True, eq=False)
+class CompiledGeometry:
+    """What the compiled kernel computes, in the NumPy path's shapes (views of its buffers).
+
+    Attributes:
+        length: path lengths, (n, m) [m]; wrapped: on the sphere, (n, m); arc: arc angle,
+        (n, m) [rad]; direction_insertion, direction_origin: unit directions, (n, m, 3);
+        B, W: moment arms, (n, 3, m) [m] (see :class:`~shoulder_pin.model.moment_arms.MomentArms`).
+    """
+
+    length: np.ndarray
+    wrapped: np.ndarray
+    arc: np.ndarray
+    direction_insertion: np.ndarray
+    direction_origin: np.ndarray
+    B: np.ndarray
+    W: np.ndarray
+
+
+def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> CompiledGeometry | None:
     """The compiled geometry of every frame, or None where the NumPy path must do it.
 
     Args:
@@ -166,38 +180,37 @@ def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> dict[str, n
             :func:`~shoulder_pin.model.kinematics.humerus_rotation`).
 
     Returns:
-        Arrays in the NumPy path's layouts (frames last, component first): ``vectors``
-        (7, 3, m, n), ``length``, ``arc``, ``wrapped`` (m, n), ``B`` and ``W`` (3, m, n);
-        None if a sphere is off-centre or some frame needs the NumPy path (see the module).
+        The geometry; None if a sphere is off-centre or some frame needs the NumPy path.
     """
     if np.any(params.wrap_centres_humerus_m):
         return None
     q = np.ascontiguousarray(q, dtype=float)
     n, m = q.shape[0], len(params.muscle_names)
-    out = {
-        "vectors": np.empty((7, 3, m, n)),
-        "length": np.empty((m, n)),
-        "arc": np.empty((m, n)),
-        "wrapped": np.empty((m, n), dtype=bool),
-        "B": np.empty((3, m, n)),
-        "W": np.empty((3, m, n)),
-    }
+    directions, length, arc = np.empty((2, 3, m, n)), np.empty((m, n)), np.empty((m, n))
+    wrapped, B, W = np.empty((m, n), dtype=bool), np.empty((3, m, n)), np.empty((3, m, n))
     kq = params.scapular_ratio * q[:, 1]
     sc = np.stack([np.cos(q[:, 1]), np.sin(q[:, 2]), np.cos(q[:, 2]), np.sin(kq), np.cos(kq)])
-    R = np.ascontiguousarray(np.moveaxis(R_humerus, 0, -1))
     angles = np.empty((4, m, n))
     args = (
-        R,
+        np.ascontiguousarray(np.moveaxis(R_humerus, 0, -1)),
         sc,
         np.ascontiguousarray(params.origins_scapula_m),
         np.ascontiguousarray(params.insertions_humerus_m),
         np.ascontiguousarray(params.wrap_radii_m, dtype=float),
     )
-    outputs = tuple(out[key] for key in ("vectors", "length", "arc", "wrapped", "B", "W"))
+    outputs = (directions, length, arc, wrapped, B, W)
     kernel = _kernel()
     if kernel(*args, 0, angles, *outputs):
         return None
-    arc = np.arctan2(angles[0], angles[1]) - np.arccos(angles[2]) - np.arccos(angles[3])
-    np.copyto(out["arc"], np.where(arc > 0.0, arc, 0.0))
+    a = np.arctan2(angles[0], angles[1]) - np.arccos(angles[2]) - np.arccos(angles[3])
+    np.copyto(arc, np.where(a > 0.0, a, 0.0))
     kernel(*args, 1, angles, *outputs)
-    return out
+    return CompiledGeometry(
+        length=length.T,
+        wrapped=wrapped.T,
+        arc=arc.T,
+        direction_insertion=directions[0].transpose(2, 1, 0),
+        direction_origin=directions[1].transpose(2, 1, 0),
+        B=B.transpose(2, 0, 1),
+        W=W.transpose(2, 0, 1),
+    )

@@ -51,7 +51,13 @@ def glenoid_frame(
         G, shape (n, 3, 3): columns e_ap (anterior), e_si (superior), n (outward normal).
     """
     G0 = rot_x(inferior_tilt_rad) @ rot_y(-posterior_tilt_rad)
-    return rot_x(scapular_ratio * np.atleast_2d(q)[:, 1]) @ G0
+    a = scapular_ratio * np.atleast_2d(q)[:, 1]
+    c, s = np.cos(a)[:, None], np.sin(a)[:, None]
+    G = np.empty((a.shape[0], 3, 3))  # Rx(k theta) G0, row by row
+    G[:, 0] = G0[0]
+    G[:, 1] = c * G0[1] - s * G0[2]
+    G[:, 2] = s * G0[1] + c * G0[2]
+    return G
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -14,37 +14,33 @@ from __future__ import annotations
 import numpy as np
 
 
-def rot_x(angle: np.ndarray | float) -> np.ndarray:
-    """Rotation matrices about x, shape (..., 3, 3) for angles of shape (...) [rad]."""
+def _rotation(angle: np.ndarray | float, axis: int) -> np.ndarray:
+    """Rotation matrices about coordinate ``axis`` (0 x, 1 y, 2 z), shape (..., 3, 3) [rad]."""
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(a), np.zeros_like(a)
-    return np.stack(
-        [np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)],
-        -2,
-    )
+    R = np.zeros((*a.shape, 3, 3))
+    u, v = (axis + 1) % 3, (axis + 2) % 3  # the plane turned: u -> v
+    R[..., axis, axis] = 1.0
+    R[..., u, u] = c
+    R[..., v, v] = c
+    R[..., u, v] = -s
+    R[..., v, u] = s
+    return R
+
+
+def rot_x(angle: np.ndarray | float) -> np.ndarray:
+    """Rotation matrices about x, shape (..., 3, 3) for angles of shape (...) [rad]."""
+    return _rotation(angle, 0)
 
 
 def rot_y(angle: np.ndarray | float) -> np.ndarray:
     """Rotation matrices about y, shape (..., 3, 3) for angles of shape (...) [rad]."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(a), np.zeros_like(a)
-    return np.stack(
-        [np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)],
-        -2,
-    )
+    return _rotation(angle, 1)
 
 
 def rot_z(angle: np.ndarray | float) -> np.ndarray:
     """Rotation matrices about z, shape (..., 3, 3) for angles of shape (...) [rad]."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(a), np.zeros_like(a)
-    return np.stack(
-        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
-        -2,
-    )
+    return _rotation(angle, 2)
 
 
 def humerus_rotation(q: np.ndarray) -> np.ndarray:
@@ -144,29 +140,29 @@ def singularity_measure(q: np.ndarray) -> np.ndarray:
 
 
 def body_velocity(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """w_body = J qdot, shape (..., 3) [rad/s]."""
-    return np.einsum("...ij,...j->...i", body_jacobian(q), qd)
+    """w_body = J qdot, shape (..., 3) [rad/s] (the product written out component by component)."""
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    st, ct = np.sin(q[..., 1]), np.cos(q[..., 1])
+    sp, cp = np.sin(q[..., 2]), np.cos(q[..., 2])
+    w = np.empty(np.broadcast_shapes(q.shape, qd.shape))
+    w[..., 0] = st * sp * qd[..., 0] + cp * qd[..., 1]
+    w[..., 1] = ct * qd[..., 0] + qd[..., 2]
+    w[..., 2] = -st * cp * qd[..., 0] + sp * qd[..., 1]
+    return w
 
 
 def body_acceleration(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """dw_body/dt = J qddot + Jdot qdot, shape (..., 3) [rad/s^2]."""
-    return np.einsum("...ij,...j->...i", body_jacobian(q), qdd) + np.einsum(
-        "...ij,...j->...i", body_jacobian_dot(q, qd), qd
-    )
-
-
-def _quat_mul_xyzw(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        -1,
-    )
+    """dw_body/dt = J qddot + Jdot qdot, shape (..., 3) [rad/s^2] (written out by component)."""
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    st, ct = np.sin(q[..., 1]), np.cos(q[..., 1])
+    sp, cp = np.sin(q[..., 2]), np.cos(q[..., 2])
+    d0, d1, d2 = qd[..., 0], qd[..., 1], qd[..., 2]
+    dw = body_velocity(q, qdd)
+    # Jdot qdot: the phi column moves with theta and psi, the theta column with psi
+    dw[..., 0] += (d1 * ct * sp + d2 * st * cp) * d0 - d2 * sp * d1
+    dw[..., 1] += -d1 * st * d0
+    dw[..., 2] += (-d1 * ct * cp + d2 * st * sp) * d0 + d2 * cp * d1
+    return dw
 
 
 def euler_to_quaternion_xyzw(q: np.ndarray) -> np.ndarray:
@@ -180,8 +176,14 @@ def euler_to_quaternion_xyzw(q: np.ndarray) -> np.ndarray:
     """
     q = np.asarray(q, dtype=float)
     half = 0.5 * q
-    zero = np.zeros_like(half[..., 0])
-    qy_phi = np.stack([zero, np.sin(half[..., 0]), zero, np.cos(half[..., 0])], -1)
-    qx_theta = np.stack([np.sin(half[..., 1]), zero, zero, np.cos(half[..., 1])], -1)
-    qy_psi = np.stack([zero, np.sin(half[..., 2]), zero, np.cos(half[..., 2])], -1)
-    return _quat_mul_xyzw(_quat_mul_xyzw(qy_phi, qx_theta), qy_psi)
+    sa, ca = np.sin(half[..., 0]), np.cos(half[..., 0])
+    sb, cb = np.sin(half[..., 1]), np.cos(half[..., 1])
+    sc, cc = np.sin(half[..., 2]), np.cos(half[..., 2])
+    # qy(phi) qx(theta) = (ca sb, sa cb, -sa sb, ca cb), then times qy(psi) = (0, sc, 0, cc)
+    px, py, pz, pw = ca * sb, sa * cb, -sa * sb, ca * cb
+    out = np.empty((*q.shape[:-1], 4))
+    out[..., 0] = px * cc - pz * sc
+    out[..., 1] = pw * sc + py * cc
+    out[..., 2] = px * sc + pz * cc
+    out[..., 3] = pw * cc - py * sc
+    return out

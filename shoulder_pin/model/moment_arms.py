@@ -45,10 +45,8 @@ def moment_arms(paths: MusclePaths) -> MomentArms:
     inner loops run over the frames); B and W are (n, 3, n_muscles) views of those buffers.
     """
     P = projection_matrix(paths.q)
-    if paths.compiled_arms is not None:
-        return MomentArms(
-            B=paths.compiled_arms[0], P=P, W=paths.compiled_arms[1], names=paths.names
-        )
+    if paths.compiled is not None:
+        return MomentArms(B=paths.compiled.B, P=P, W=paths.compiled.W, names=paths.names)
     m = np.moveaxis(np.moveaxis(paths.moments_about_joint(), -1, 0), 1, -1)  # (3, n_mus, n)
     Rt = np.ascontiguousarray(np.moveaxis(paths.R_humerus, 0, -1))  # (3, 3, n)
     Pt = np.ascontiguousarray(np.moveaxis(P, 0, -1))

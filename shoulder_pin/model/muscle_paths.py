@@ -11,10 +11,11 @@ is in the fixed frame and vectorized over frames.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
-from shoulder_pin.model.geometry_kernel import muscle_geometry, use_numba
+from shoulder_pin.model.geometry_kernel import CompiledGeometry, muscle_geometry, use_numba
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.model.wrapping import SphereWrap, WrapState, cross_rows, wrap_sphere
@@ -81,30 +82,50 @@ class MusclePaths:
     Attributes:
         q: humerus angles, shape (n, 3) [rad].
         R_humerus: humerus orientations, shape (n, 3, 3).
-        wrap: the wrapped paths, sample shape (n, n_muscles), in coordinates centred on each
-            muscle's sphere (``wrap.origin`` is the origin minus ``centres``).
         names: muscle names, in column order.
         centres: the sphere centres, shape (n, n_muscles, 3) [m], fixed frame (zero for spheres
             centred on the joint).
+        computed: the NumPy path's wrapped paths; None when the compiled kernel computed these
+            paths (then :attr:`wrap` computes them on first use).
+        compiled: what the compiled kernel computed (lengths, directions, B, W), or None.
+        params: the model (to compute :attr:`wrap` on demand after the compiled kernel).
     """
 
     q: np.ndarray
     R_humerus: np.ndarray
-    wrap: SphereWrap
     names: tuple[str, ...]
     centres: np.ndarray
-    compiled_arms: tuple[np.ndarray, np.ndarray] | None = None
-    """B and W (n, 3, n_muscles) from the compiled kernel, when it computed these paths."""
+    computed: SphereWrap | None = None
+    compiled: CompiledGeometry | None = None
+    params: ModelParameters | None = None
+
+    @functools.cached_property
+    def wrap(self) -> SphereWrap:
+        """The wrapped paths, sample shape (n, n_muscles), centred on each muscle's sphere.
+
+        ``wrap.origin`` is the origin minus ``centres``.
+        """
+        if self.computed is not None:
+            return self.computed
+        # the compiled kernel ran, so no frame is collinear: the NumPy path, frame by frame
+        return muscle_paths(self.params, self.q, continuous=False, kernel="numpy").wrap
 
     @property
     def lengths_m(self) -> np.ndarray:
         """Muscle-tendon path lengths, shape (n, n_muscles) [m]."""
-        return self.wrap.length
+        return self.compiled.length if self.compiled is not None else self.wrap.length
 
     @property
     def wrapped(self) -> np.ndarray:
         """Wrap state (True: on the sphere), shape (n, n_muscles)."""
-        return self.wrap.wrapped
+        return self.compiled.wrapped if self.compiled is not None else self.wrap.wrapped
+
+    def end_state(self) -> WrapState:
+        """The wrap state at the last frame, to continue the sequence in another call."""
+        if self.compiled is None:
+            return self.wrap.end_state()
+        last = muscle_paths(self.params, self.q[-1:], continuous=False, kernel="numpy")
+        return last.wrap.end_state()
 
     def points(self, n_arc: int = 16) -> np.ndarray:
         """Polylines for drawing, shape (n, n_muscles, n_arc + 2, 3) [m], fixed frame."""
@@ -131,10 +152,11 @@ class MusclePaths:
             side: ``"origin"`` (net force of a muscle wrapped on a humeral sphere: along its
                 origin-side segment) or ``"insertion"`` (along the segment at the insertion).
         """
+        source = self.compiled if self.compiled is not None else self.wrap
         if side == "origin":
-            return self.wrap.direction_origin
+            return source.direction_origin
         if side == "insertion":
-            return self.wrap.direction_insertion
+            return source.direction_insertion
         raise ValueError(f"force side {side!r}: must be 'origin' or 'insertion'")
 
 
@@ -198,43 +220,17 @@ def muscle_paths(
         names=params.muscle_names,
         previous=previous if continuous else None,
     )
-    return MusclePaths(
-        q=q2,
-        R_humerus=R,
-        wrap=wrap,
-        names=params.muscle_names,
-        centres=centres,
-    )
+    return MusclePaths(q=q2, R_humerus=R, names=params.muscle_names, centres=centres, computed=wrap)
 
 
-def _compiled_paths(
-    params: ModelParameters, q: np.ndarray, R: np.ndarray, geo: dict
-) -> MusclePaths:
-    """MusclePaths over the compiled kernel's buffers (views in the NumPy path's layouts)."""
-
-    def vec(buf: np.ndarray) -> np.ndarray:  # (3, m, n) -> (n, m, 3)
-        return buf.transpose(2, 1, 0)
-
-    v = geo["vectors"]
+def _compiled_paths(params: ModelParameters, q: np.ndarray, R: np.ndarray, geo) -> MusclePaths:
+    """MusclePaths over the compiled kernel's results (the full wrap is computed on demand)."""
     shape = (q.shape[0], len(params.muscle_names))
-    wrap = SphereWrap(
-        origin=vec(v[0]),
-        insertion=vec(v[1]),
-        radius=np.broadcast_to(np.asarray(params.wrap_radii_m, dtype=float), shape),
-        length=geo["length"].T,
-        wrapped=geo["wrapped"].T,
-        normal=vec(v[2]),
-        tangent_origin=vec(v[3]),
-        tangent_insertion=vec(v[4]),
-        arc_angle=geo["arc"].T,
-        direction_insertion=vec(v[5]),
-        direction_origin=vec(v[6]),
-    )
     return MusclePaths(
         q=q,
         R_humerus=R,
-        wrap=wrap,
         names=params.muscle_names,
         centres=np.zeros((*shape, 3)),
-        compiled_arms=(geo["B"].transpose(2, 0, 1), geo["W"].transpose(2, 0, 1)),
+        compiled=geo,
+        params=params,
     )

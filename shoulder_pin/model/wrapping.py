@@ -272,7 +272,7 @@ def wrap_sphere(
         _wrap_block(O[:, sl], I[:, sl], r[sl], out, sl, fallback, names, shape, order)
     if continuous_axis is not None and shape and out.collinear.any():
         # A tie (every plane through the line is shortest): the neighbouring frame's plane.
-        uo = O / np.sqrt(np.sum(O * O, axis=0))
+        uo = O * (1.0 / np.sqrt(np.sum(O * O, axis=0)))
         n = _break_ties(
             vec(out.n),
             samples(out.collinear),
@@ -328,14 +328,15 @@ def _wrap_block(O, I, r, out, sl, fallback, names, shape, order) -> None:
     b = np.sqrt(ix * ix + iy * iy + iz * iz)
     _check_outside("origin", a, O, r, names, sl.start, shape, order)
     _check_outside("insertion", b, I, r, names, sl.start, shape, order)
-    uo = O / a
-    ui = I / b
+    inv_a, inv_b = 1.0 / a, 1.0 / b
+    uo = O * inv_a
+    ui = I * inv_b
     c = cross_rows(uo, ui)
     sin_g = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
     cos_g = uo[0] * ui[0] + uo[1] * ui[1] + uo[2] * ui[2]
     collinear = sin_g < COLLINEAR_TOL
     out.collinear[sl] = collinear
-    np.divide(c, np.where(collinear, 1.0, sin_g), out=out.n[:, sl])
+    np.multiply(c, 1.0 / np.where(collinear, 1.0, sin_g), out=out.n[:, sl])
     if collinear.any():  # the fallback plane (the caller may then take a neighbour's)
         k = np.flatnonzero(collinear)
         n_fb = _fallback_normal(np.moveaxis(uo[:, k], 0, -1), fallback)
@@ -343,32 +344,34 @@ def _wrap_block(O, I, r, out, sl, fallback, names, shape, order) -> None:
     # The angle from O to I about the raw normal, in [0, pi]. Not from n . cross: at a collinear
     # pose the fallback normal is perpendicular to a cross product of rounding size, whose sign
     # would make an antipodal pose -pi (a straight path through the sphere).
-    arc = np.arctan2(sin_g, cos_g) - np.arccos(r / a) - np.arccos(r / b)
+    arc = np.arctan2(sin_g, cos_g) - np.arccos(r * inv_a) - np.arccos(r * inv_b)
     wrapped = arc > 0.0
     out.wrapped[sl] = wrapped
     out.arc[sl] = np.where(wrapped, arc, 0.0)
-    _tangents(O, I, r, uo, out, sl, ui=ui, a=a, b=b)
+    _tangents(O, I, r, uo, out, sl, ui=ui, norms=(a, b, inv_a, inv_b))
 
 
-def _tangents(O, I, r, uo, out, at, ui=None, a=None, b=None) -> None:
+def _tangents(O, I, r, uo, out, at, ui=None, norms=None) -> None:
     """Tangent points, directions and length at the samples ``at`` (slice or indices) of ``out``.
 
     Needs the plane normal, the arc and the wrap state already in ``out`` at those samples.
     """
-    a = np.sqrt(np.sum(O * O, axis=0)) if a is None else a
-    b = np.sqrt(np.sum(I * I, axis=0)) if b is None else b
-    ui = I / b if ui is None else ui
+    if norms is None:
+        a, b = np.sqrt(np.sum(O * O, axis=0)), np.sqrt(np.sum(I * I, axis=0))
+        norms = (a, b, 1.0 / a, 1.0 / b)
+    a, b, inv_a, inv_b = norms
+    ui = I * inv_b if ui is None else ui
     n, wrapped, r2 = out.n[:, at], out.wrapped[at], r * r
     seg_o = np.sqrt(a * a - r2)
     seg_i = np.sqrt(b * b - r2)
     # u rotated in the plane by +-alpha: cos(alpha) = r / |P|, sin(alpha) = seg / |P|.
-    wo = cross_rows(n, uo) * (seg_o / a)
-    wi = cross_rows(n, ui) * (seg_i / b)
+    wo = cross_rows(n, uo) * (seg_o * inv_a)
+    wi = cross_rows(n, ui) * (seg_i * inv_b)
     d = O - I
     straight = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     straight_dir = d / np.where(straight > 0, straight, 1.0)
-    t_o = r * (uo * (r / a) + wo)
-    t_i = r * (ui * (r / b) - wi)
+    t_o = r * (uo * (r * inv_a) + wo)
+    t_i = r * (ui * (r * inv_b) - wi)
     out.d_ins[:, at] = np.where(wrapped, (t_i - I) / np.where(wrapped, seg_i, 1.0), straight_dir)
     out.d_org[:, at] = np.where(wrapped, (O - t_o) / np.where(wrapped, seg_o, 1.0), straight_dir)
     out.t_o[:, at] = np.where(wrapped, t_o, I)

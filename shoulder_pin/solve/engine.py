@@ -172,6 +172,7 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
     _best_effort(problem, sc, np.flatnonzero(proven), F_ls, unique, cand, opt)
     never = ~row_all(np.isfinite(cand.F))  # no proposal at all: F0 within the bounds
     cand.F[never] = np.clip(F0[never], lo[never], hi[never])
+    np.clip(cand.F, lo, hi, out=cand.F)  # proposals may overshoot a bound by rounding (1e-14 N)
     cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)
     solved = cert.kkt_ok
     method = np.where(solved | cert.farkas_ok, cand.method, METHOD_CODE["none"])
