@@ -95,3 +95,32 @@ def test_parallel_chunks_equal_one_call(params):
     assert np.max(np.abs(np.concatenate([p.F for p in parts]) - whole.F)) < 1e-9
     lengths = np.concatenate([p.lengths_m for p in parts])
     assert np.max(np.abs(lengths - whole.lengths_m)) < 1e-15
+
+
+def test_benchmark_report_keeps_its_lines_and_its_agreement(params):
+    """The benchmark's report keeps its lines, and every agreement it prints holds.
+
+    The agreement line in its usual form (within 1e-6 N), the kernels' line (within 1e-9 N), the
+    OpenSim line, and the last line ``frames_per_s=X ratio=Y``.
+    """
+    import importlib.util
+    import os
+    import re
+
+    from shoulder_pin.bench.benchmark import run_benchmark
+
+    lines = run_benchmark(120, naive_frames=30, repeats=1, muscle_count=False, so_frames=12)
+    assert re.fullmatch(r"frames_per_s=\d+ ratio=\d+\.\d", lines[-1])
+    agreement = next(line for line in lines if line.startswith("agreement on 30 frames"))
+    found = re.search(
+        r"max \|dF\| = (\S+) N \(all frames.*\), (\S+) N \(solved frames\)", agreement
+    )
+    assert found and max(float(found[1]), float(found[2])) < 1e-6
+    assert "status mismatches = 0" in agreement
+    kernels = next(line for line in lines if line.startswith("kernels:"))
+    if "not installed" not in kernels:
+        assert float(re.search(r"max \|dF\| = (\S+) N", kernels)[1]) < 1e-9
+        assert "status mismatches = 0" in kernels
+    so = next(line for line in lines if line.startswith("OpenSim"))
+    if os.environ.get("CI") or importlib.util.find_spec("opensim") is not None:
+        assert re.search(r"for 1[12] frames = [\d.,]+ frames/s", so), so

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shoulder_pin.bench.opensim_so import static_optimization
 from shoulder_pin.io.opensim_model import (
     HUMERUS_COORDINATES,
     RHYTHM_CONSTRAINT,
@@ -215,41 +216,6 @@ def _rx(a: float) -> np.ndarray:
     return np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
 
 
-def _static_optimization(model_file: Path, motion, tmp_path: Path) -> tuple[np.ndarray, ...]:
-    """OpenSim's StaticOptimization on the coordinates of a motion: (time (k,), F (k, m) [N])."""
-    table = osim.TimeSeriesTable()
-    labels = osim.StdVectorString()
-    for name in (*HUMERUS_COORDINATES, SCAPULA_COORDINATE):
-        labels.append(name)
-    table.setColumnLabels(labels)
-    for t, q in zip(motion.time_s, motion.q, strict=True):
-        table.appendRow(float(t), osim.RowVector([float(q[0]), float(q[1]), float(q[2]), 0.0]))
-    table.addTableMetaDataString("inDegrees", "no")
-    coordinates = tmp_path / "coordinates.sto"
-    osim.STOFileAdapter.write(table, str(coordinates))
-    tool = osim.AnalyzeTool()
-    tool.setName("so")
-    tool.setModelFilename(str(model_file))
-    tool.setCoordinatesFileName(str(coordinates))
-    tool.setLowpassCutoffFrequency(-1)
-    tool.setInitialTime(float(motion.time_s[0]))
-    tool.setFinalTime(float(motion.time_s[-1]))
-    tool.setResultsDir(str(tmp_path / "so"))
-    so = osim.StaticOptimization()
-    so.setStartTime(float(motion.time_s[0]))
-    so.setEndTime(float(motion.time_s[-1]))
-    so.setConvergenceCriterion(1e-12)
-    so.setMaxIterations(1000)
-    tool.getAnalysisSet().cloneAndAppend(so)
-    setup = tmp_path / "so_setup.xml"
-    tool.printToXML(str(setup))
-    osim.AnalyzeTool(str(setup)).run()  # a tool read from its file loads the coordinates
-    forces = osim.TimeSeriesTable(str(tmp_path / "so" / "so_StaticOptimization_force.sto"))
-    time = np.array(forces.getIndependentColumn())
-    F = forces.getMatrix().to_numpy()
-    return time, F
-
-
 def test_static_optimization_agrees_with_simulate(params, tmp_path) -> None:
     """OpenSim's StaticOptimization and our analysis give the same forces within 0.01 N.
 
@@ -262,7 +228,7 @@ def test_static_optimization_agrees_with_simulate(params, tmp_path) -> None:
     model_file = write_osim(tmp_path / "still.osim", still)
     motion = builtin_motion("slow-abduction", 101)
     ours = analyze(motion, still)
-    time, F = _static_optimization(model_file, motion, tmp_path)
+    time, F = static_optimization(model_file, motion, tmp_path)
     frame = np.abs(motion.time_s[None, :] - time[:, None]).argmin(axis=1)
     np.testing.assert_allclose(motion.time_s[frame], time, atol=1e-6)  # printed to 1e-8 s
     away = np.abs(motion.q[frame, 1]) > 1e-6  # all but the first frame

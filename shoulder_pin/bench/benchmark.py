@@ -9,17 +9,21 @@ with every muscle split in two heads (:mod:`shoulder_pin.bench.muscle_count`; ta
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import platform
 import resource
+import tempfile
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
 from shoulder_pin.bench.muscle_count import muscle_count_lines
 from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
+from shoulder_pin.model.geometry_kernel import numba_available
 from shoulder_pin.model.parameters import load_parameters
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.pipeline import STAGES, analyze, motion_slice
@@ -39,13 +43,13 @@ def compare(batched_F, batched_status, naive_F, naive_status) -> dict[str, float
     }
 
 
-def _best_run(motion, params, arm, options, repeats):
+def _best_run(motion, params, arm, options, repeats, kernel="auto"):
     """The fastest of ``repeats`` runs: (seconds, timings, results, CPU seconds of that run)."""
     best, best_t, res, cpu = np.inf, {}, None, np.inf
     for _ in range(max(repeats, 1)):
         timings: dict[str, float] = {}
         t0, c0 = time.perf_counter(), time.process_time()
-        out = analyze(motion, params, arm=arm, options=options, timings=timings)
+        out = analyze(motion, params, arm=arm, options=options, timings=timings, kernel=kernel)
         dt = time.perf_counter() - t0
         if dt < best:
             best, best_t, res, cpu = dt, timings, out, time.process_time() - c0
@@ -67,6 +71,7 @@ def run_benchmark(
     repeats: int = 3,
     solver: str = "auto",
     muscle_count: bool = True,
+    so_frames: int = 200,
 ) -> list[str]:
     """Time the pipelines on the slow abduction with conjunct rotation; return the report.
 
@@ -83,6 +88,8 @@ def run_benchmark(
             (see ``shoulder_pin.solve.problem.SOLVERS``).
         muscle_count: also time the movement with 12 muscles (each muscle in two heads) against
             the six-muscle model (:func:`~shoulder_pin.bench.muscle_count.muscle_count_lines`).
+        so_frames: frames of OpenSim's static optimization (when the ``opensim`` extra is
+            installed; its rate is extrapolated); 0 skips it.
     """
     params = load_parameters()
     arm = ArmModel(params)
@@ -140,11 +147,46 @@ def run_benchmark(
         f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
         *stability_lines(motion, params, arm, options, fps_b),
+        *kernel_lines(motion, params, arm, options, repeats, best, res),
+        *opensim_lines(motion, params, so_frames, fps_b),
     ]
     if muscle_count:
         lines += muscle_count_lines(params, MOTION, n_frames, repeats, options)
     lines.append(f"frames_per_s={fps_b:.0f} ratio={fps_b / fps_n:.1f}")
     return lines
+
+
+def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
+    """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present)."""
+    if not numba_available():
+        return ["kernels: numba is not installed (the fast extra): NumPy kernels only"]
+    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, kernel="numpy")
+    cmp = compare(res.F, res.status, res_np.F, res_np.status)
+    n = motion.n_frames
+    return [
+        f"kernels: numba {n / best:,.0f} frames/s, NumPy only {n / t_np:,.0f} frames/s"
+        f" (CPU {cpu_np:.3f} s): ratio {t_np / best:.2f}; max |dF| = {cmp['max_dF_N']:.2e} N,"
+        f" status mismatches = {cmp['status_mismatches']}"
+    ]
+
+
+def opensim_lines(motion, params, so_frames: int, fps_b: float) -> list[str]:
+    """OpenSim's static optimization on the exported model (``opensim`` extra), and its ratio."""
+    if so_frames <= 0:
+        return []
+    if importlib.util.find_spec("opensim") is None:
+        return ["OpenSim static optimization: not installed (the opensim extra)"]
+    from shoulder_pin.bench.opensim_so import time_static_optimization
+
+    part = motion_slice(motion, 0, min(so_frames, motion.n_frames))
+    with tempfile.TemporaryDirectory() as tmp:
+        wall, _, n_out = time_static_optimization(params, part, Path(tmp))
+    fps = n_out / wall
+    return [
+        f"OpenSim 4.6 static optimization (exported model, scapula still): {wall:.2f} s for"
+        f" {n_out} frames = {fps:,.1f} frames/s (EXTRAPOLATED); batched / OpenSim ="
+        f" {fps_b / fps:,.0f}"
+    ]
 
 
 def stability_lines(motion, params, arm, options, fps_free: float) -> list[str]:

@@ -23,6 +23,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="skip the line timing 12 muscles (two heads each) against the six",
     )
+    p.add_argument(
+        "--so-frames",
+        type=int_at_least(0),
+        default=200,
+        help="frames of OpenSim's static optimization, if the opensim extra is installed"
+        " (default: 200; 0 skips it)",
+    )
     p.set_defaults(func=run)
 
 
@@ -35,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
         naive_frames=args.naive_frames,
         solver=args.solver,
         muscle_count=not args.no_muscle_count,
+        so_frames=args.so_frames,
     ):
         print(line)
     return 0
