@@ -158,10 +158,12 @@ def body_acceleration(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndar
     sp, cp = np.sin(q[..., 2]), np.cos(q[..., 2])
     d0, d1, d2 = qd[..., 0], qd[..., 1], qd[..., 2]
     dw = body_velocity(q, qdd)
-    # Jdot qdot: the phi column moves with theta and psi, the theta column with psi
-    dw[..., 0] += (d1 * ct * sp + d2 * st * cp) * d0 - d2 * sp * d1
-    dw[..., 1] += -d1 * st * d0
-    dw[..., 2] += (-d1 * ct * cp + d2 * st * sp) * d0 + d2 * cp * d1
+    # Jdot qdot: the phi column moves with theta and psi, the theta column with psi (absurd
+    # velocities overflow quietly: the pipeline names the frame whose moments are not finite)
+    with np.errstate(over="ignore", invalid="ignore"):
+        dw[..., 0] += (d1 * ct * sp + d2 * st * cp) * d0 - d2 * sp * d1
+        dw[..., 1] += -d1 * st * d0
+        dw[..., 2] += (-d1 * ct * cp + d2 * st * sp) * d0 + d2 * cp * d1
     return dw
 
 

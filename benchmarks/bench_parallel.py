@@ -1,0 +1,72 @@
+"""A long recording on one core and on two: :func:`shoulder_pin.parallel.analyze_parallel`.
+
+Run: ``python benchmarks/bench_parallel.py [--frames 400000] [--chunk-frames 50000]``.
+
+Times the same motion (the slow abduction with conjunct rotation, ``--frames`` frames) through
+``analyze_parallel`` with one worker (the chunks in this process) and with two worker processes,
+each the best of ``--repeats`` runs after a warm-up, and checks that both give the same forces.
+Prints the frame rates, the speed-up and the scaling efficiency speed-up / 2. On a shared machine
+the rates depend on the other users' load (printed beside them). The last line is
+``frames_per_s_1=X frames_per_s_2=Y efficiency=Z``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from shoulder_pin.model.parameters import load_parameters
+from shoulder_pin.paper.movements import builtin_motion
+from shoulder_pin.parallel import analyze_parallel
+
+
+def timed(motion, params, workers: int, chunk_frames: int, repeats: int):
+    """The best wall time of ``repeats`` runs, and the forces of the last one."""
+    best, F = np.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        parts = list(analyze_parallel(motion, params, workers=workers, chunk_frames=chunk_frames))
+        best = min(best, time.perf_counter() - t0)
+        F = np.concatenate([r.F for r in parts])
+    return best, F
+
+
+def main() -> None:
+    """Parse the options, time one and two workers, print the lines."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=400_000)
+    ap.add_argument("--chunk-frames", type=int, default=50_000)
+    ap.add_argument("--repeats", type=int, default=2)
+    args = ap.parse_args()
+    params = load_parameters()
+    motion = builtin_motion("slow-abduction-rotation", args.frames)
+    warm = builtin_motion("slow-abduction-rotation", 2 * 2000)
+    for w in (1, 2):
+        list(analyze_parallel(warm, params, workers=w, chunk_frames=2000))
+    print(
+        f"analyze_parallel: slow-abduction-rotation, {args.frames} frames, chunks of"
+        f" {args.chunk_frames}; {os.cpu_count()} cores"
+    )
+    rates, forces = {}, {}
+    for w in (1, 2):
+        t, forces[w] = timed(motion, params, w, args.chunk_frames, args.repeats)
+        rates[w] = args.frames / t
+        print(
+            f"{w} worker{'s' if w > 1 else ' '}: {t:.2f} s (best of {args.repeats}) ="
+            f" {rates[w]:,.0f} frames/s (load average {os.getloadavg()[0]:.1f})"
+        )
+    speedup = rates[2] / rates[1]
+    print(
+        f"speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {100 * speedup / 2:.0f} %);"
+        f" max |dF| between them = {np.max(np.abs(forces[1] - forces[2])):.2e} N"
+    )
+    print(
+        f"frames_per_s_1={rates[1]:.0f} frames_per_s_2={rates[2]:.0f} efficiency={speedup / 2:.3f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
