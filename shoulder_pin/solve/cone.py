@@ -88,24 +88,25 @@ def _azimuth(z: np.ndarray) -> np.ndarray:
 
 
 def cut_rows(
-    C: np.ndarray, d: np.ndarray, azimuths: list[list[np.ndarray]]
+    C: np.ndarray, d: np.ndarray, W: np.ndarray, count: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The cuts w . z[1:] <= z[0] of each frame's azimuths, padded with rows 0 F <= 1.
 
     Args:
-        C: shape (k, 1 + q, m); d: shape (k, 1 + q); azimuths: k lists of unit vectors (q,).
+        C: shape (k, 1 + q, m); d: shape (k, 1 + q).
+        W: the azimuths, unit vectors, shape (k, r, q): frame j's first ``count[j]`` rows.
+        count: azimuths per frame, shape (k,).
 
     Returns:
-        G, shape (k, p, m), and h, shape (k, p), p the largest number of azimuths.
+        G, shape (k, p, m), and h, shape (k, p), p the largest count.
     """
-    p = max((len(a) for a in azimuths), default=0)
-    G = np.zeros((len(azimuths), p, C.shape[2]))
-    h = np.ones((len(azimuths), p))
-    for j, az in enumerate(azimuths):
-        if az:
-            w = np.array(az)  # (r, q)
-            G[j, : len(az)] = w @ C[j, 1:] - C[j, 0]
-            h[j, : len(az)] = d[j, 0] - w @ d[j, 1:]
+    p = int(count.max()) if count.size else 0
+    W = W[:, :p]
+    G = np.einsum("krq,kqm->krm", W, C[:, 1:]) - C[:, None, 0]
+    h = d[:, None, 0] - np.einsum("krq,kq->kr", W, d[:, 1:])
+    pad = np.arange(p)[None, :] >= count[:, None]
+    G[pad] = 0.0
+    h[pad] = 1.0
     return G, h
 
 
@@ -150,7 +151,8 @@ def solve_in_cone(
     free = free if free is not None else solve(problem, options)
     F = np.array(free.F, dtype=float)
     status = free.status.astype(object)
-    azimuths: list[list[np.ndarray]] = [[] for _ in range(n)]
+    azimuths = np.zeros((n, 4, C.shape[1] - 1))  # frame k's cuts: its first count[k] rows
+    count = np.zeros(n, dtype=int)
     todo = np.arange(n)
     rounds = 0
     while True:
@@ -159,17 +161,19 @@ def solve_in_cone(
         todo = todo[out]
         if todo.size == 0 or rounds == opt.max_rounds:
             break
-        for k, w in zip(todo, _azimuth(z[out]), strict=True):
-            azimuths[k].append(w)
-        G, h = cut_rows(C[todo], d[todo], [azimuths[k] for k in todo])
+        if rounds == azimuths.shape[1]:  # room for more rounds
+            azimuths = np.concatenate([azimuths, np.zeros_like(azimuths)], axis=1)
+        azimuths[todo, count[todo]] = _azimuth(z[out])
+        count[todo] += 1
+        G, h = cut_rows(C[todo], d[todo], azimuths[todo], count[todo])
         rec = solve(_with_rows(problem.take(todo), G, h), options)
         F[todo], status[todo] = rec.F, rec.status
         rounds += 1
     cone_infeasible = (free.status == "solved") & (status == "infeasible")
-    G, h = cut_rows(C, d, azimuths)
+    G, h = cut_rows(C, d, azimuths, count)
     final = free
     if G.shape[1]:
-        cut = np.flatnonzero([len(a) > 0 for a in azimuths])
+        cut = np.flatnonzero(count > 0)
         full = _with_rows(problem, G, h)
         final = _merge(free, solve(full.take(cut), options), cut, full)
     F_final = np.array(final.F, dtype=float)
@@ -187,7 +191,7 @@ def solve_in_cone(
         residual=np.einsum("nkm,nm->nk", problem.A, F_final) - problem.b,
     )
     report = ConeReport(
-        n_cuts=np.array([len(a) for a in azimuths], dtype=int),
+        n_cuts=count,
         violation=violation,
         cone_infeasible=cone_infeasible,
         rounds=rounds,
