@@ -131,8 +131,22 @@ def solve_gram(
             w[bad] = np.einsum("nij,nj->ni", pinv, d[bad])
             rank[bad] = r
         return w, rank, closed
-    pinv, rank = _pinv_sym(K, rtol)
-    return np.einsum("nij,nj->ni", pinv, d), rank, np.zeros(n, dtype=bool)
+    # c != 3: LU where the Hadamard ratio det K / prod(diag K) shows K well conditioned, the
+    # eigendecomposition (pseudo-inverse, rank) only for the others
+    diag = np.diagonal(K, axis1=1, axis2=2)
+    sign, logdet = np.linalg.slogdet(K)
+    with np.errstate(divide="ignore", invalid="ignore"):  # singular: -inf or nan, not "full"
+        log_ratio = logdet - np.sum(np.log(np.where(diag > 0.0, diag, 0.0)), axis=1)
+    full = (sign > 0) & np.all(diag > 0.0, axis=1) & (log_ratio > np.log(1e3 * rtol))
+    w = np.empty((n, c))
+    rank = np.full(n, c)
+    if full.any():
+        w[full] = np.linalg.solve(K[full], d[full][..., None])[..., 0]
+    rest = np.flatnonzero(~full)
+    if rest.size:
+        pinv, rank[rest] = _pinv_sym(K[rest], rtol)
+        w[rest] = np.einsum("nij,nj->ni", pinv, d[rest])
+    return w, rank, np.zeros(n, dtype=bool)
 
 
 class Scaled:
