@@ -151,3 +151,41 @@ def assert_matches_reference(A, b, e, lo, hi, F, status, tol_N=1e-6, G=None, h=N
         assert np.all(cost < cost_ref * (1.0 + 1e-12) + 1e-12), (np.flatnonzero(far), d[far])
         assert far.sum() <= max(1, 0.02 * solved.sum())
     return int(solved.sum())
+
+
+def assert_same_certification(a, b, problem) -> None:
+    """Two certifications of the same proposals agree.
+
+    Statuses and verdicts identical; residual, nu and Farkas gap equal to rounding (1e-12 of the
+    size of the terms they sum: |b| + |A| |F| for the residual, |2 E F| + |A^T lambda| for nu),
+    NaN in the same places.
+    """
+    assert np.array_equal(a.status, b.status)
+    assert np.array_equal(a.kkt_ok, b.kkt_ok) and np.array_equal(a.farkas_ok, b.farkas_ok)
+    size = np.abs(problem.b).max() + np.abs(problem.A).max() * np.abs(problem.upper).max()
+    for x, y in ((a.residual, b.residual), (a.nu, b.nu), (a.farkas_gap, b.farkas_gap)):
+        assert np.array_equal(np.isnan(x), np.isnan(y))
+        scale = size + np.nanmax(np.abs(x), initial=0.0)
+        assert np.nanmax(np.abs(x - y), initial=0.0) <= 1e-12 * scale
+
+
+def random_problems(n, m, seed, infeasible_every=0, rank_deficient=False):
+    """Random recruitment frames (A, b, e, lower, upper) whose optima have forces at both bounds.
+
+    ``infeasible_every``: every so many frames b is out of reach (tripled); ``rank_deficient``:
+    some frames lose an equation (rank 2) and some have two muscles sharing one moment arm.
+    """
+    rng = np.random.default_rng(seed)
+    A = rng.normal(scale=0.02, size=(n, 3, m))
+    if rank_deficient:
+        A[5::11, 2] = 0.7 * A[5::11, 0] - 0.2 * A[5::11, 1]
+        A[3::13, :, 1] = A[3::13, :, 0]
+    lo, hi = np.zeros(m), rng.uniform(100, 600, m)
+    F = rng.uniform(0, 1, (n, m)) * hi
+    F[rng.uniform(size=(n, m)) < 0.4] = 0.0
+    up = rng.uniform(size=(n, m)) < 0.1
+    F[up] = np.broadcast_to(hi, (n, m))[up]
+    b = np.einsum("nim,nm->ni", A, F)
+    if infeasible_every:
+        b[::infeasible_every] *= 3.0  # some out of reach
+    return A, b, 1 / rng.uniform(5, 15, m) ** 2, lo, hi

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reference import assert_same_certification
 
+from shoulder_pin.solve import kernel
 from shoulder_pin.solve.certify import certify
 from shoulder_pin.solve.problem import (
     FAILED,
@@ -41,8 +43,16 @@ def solved(request):
     return prob, rec
 
 
+BACKENDS = ("numpy", "numba") if kernel.AVAILABLE else ("numpy",)
+"""The certifier's backends (numba: the compiled one, extra ``fast``; CI installs it)."""
+
+
 def _cert(prob, F, lam, eta=None, **kw):
-    return certify(prob, F, lam, eta, options=RecruitmentOptions(), **kw).status
+    """Statuses from the certifier, checked identical from every backend (NumPy, numba)."""
+    out = [certify(prob, F, lam, eta, options=RecruitmentOptions(kernel=k), **kw) for k in BACKENDS]
+    for other in out[1:]:
+        assert_same_certification(out[0], other, prob)
+    return out[0].status
 
 
 def test_status_is_a_string_enum():

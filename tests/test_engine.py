@@ -4,24 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference import assert_matches_reference
+from reference import assert_matches_reference, random_problems
 
 from shoulder_pin.solve.linalg import null_space_basis, weighted_pseudo_inverse
 from shoulder_pin.solve.recruitment import RecruitmentOptions, recruit
-
-
-def _random_problems(n, m, seed, infeasible_every=0):
-    rng = np.random.default_rng(seed)
-    A = rng.normal(scale=0.02, size=(n, 3, m))
-    lo, hi = np.zeros(m), rng.uniform(100, 600, m)
-    F = rng.uniform(0, 1, (n, m)) * hi
-    F[rng.uniform(size=(n, m)) < 0.4] = 0.0
-    up = rng.uniform(size=(n, m)) < 0.1
-    F[up] = np.broadcast_to(hi, (n, m))[up]
-    b = np.einsum("nim,nm->ni", A, F)
-    if infeasible_every:
-        b[::infeasible_every] *= 3.0  # some out of reach
-    return A, b, 1 / rng.uniform(5, 15, m) ** 2, lo, hi
 
 
 def test_pseudo_inverse_and_null_space_in_rank_deficient_frames():
@@ -58,7 +44,7 @@ def test_both_paths_equal_the_reference_for_any_number_of_muscles(m):
     With 6 or 12 muscles (nothing in the engine enumerates faces or subsets): "auto" and "piqp"
     agree to 1e-6 N.
     """
-    A, b, e, lo, hi = _random_problems(160, m, seed=m, infeasible_every=7)
+    A, b, e, lo, hi = random_problems(160, m, seed=m, infeasible_every=7)
     auto = recruit(A, b, e, lo, hi)
     piqp = recruit(A, b, e, lo, hi, RecruitmentOptions(solver="piqp"))
     assert np.array_equal(auto.status, piqp.status)
@@ -69,7 +55,7 @@ def test_both_paths_equal_the_reference_for_any_number_of_muscles(m):
 
 def test_extra_rows_match_the_reference():
     """With extra rows G F <= h (some active), solved frames equal Clarabel's optimum."""
-    A, b, e, lo, hi = _random_problems(60, 6, seed=11)
+    A, b, e, lo, hi = random_problems(60, 6, seed=11)
     rng = np.random.default_rng(12)
     G = rng.normal(size=(60, 2, 6))
     free = recruit(A, b, e, lo, hi)

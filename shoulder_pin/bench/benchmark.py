@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shoulder_pin.bench.kernel_timing import kernel_lines
 from shoulder_pin.bench.muscle_count import muscle_count_lines
 from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
@@ -146,6 +147,7 @@ def run_benchmark(
         f" max |dR| = {dR:.2e} N, status mismatches = {cmp['status_mismatches']}",
         f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
+        *kernel_lines(rec.problem, options, repeats),
         *stability_lines(motion, params, arm, options, fps_b),
         *kernel_lines(motion, params, arm, options, repeats, best, res),
         *opensim_lines(motion, params, so_frames, fps_b),

@@ -24,6 +24,7 @@ import dataclasses
 
 import numpy as np
 
+from shoulder_pin.solve import kernel
 from shoulder_pin.solve.linalg import row_all, row_max, row_sum
 from shoulder_pin.solve.problem import (
     FAILED,
@@ -80,7 +81,13 @@ def kkt_conditions(
 
     Returns:
         ok (n,) bool, the residual A F - b (n, k), and nu (n, m).
+
+    With ``options.kernel`` resolving to numba (see :func:`shoulder_pin.solve.kernel.use_kernel`)
+    and no extra rows, the same conditions are checked by the compiled
+    :func:`shoulder_pin.solve.kernel.kkt_batch`.
     """
+    if kernel.use_kernel(problem, options):
+        return kernel.kkt_conditions(problem, F, lam, options)
     A, b, E, lo, hi, G, h = (
         problem.A,
         problem.b,
@@ -234,7 +241,9 @@ def certify(
                 sub, F[rows], farkas_y[rows], z[rows], opt
             )
         farkas_ok &= ~kkt_ok
-    code = np.where(kkt_ok, 0, np.where(farkas_ok, 1, 2))
+    code = np.full(n, 2, dtype=np.int8)
+    code[farkas_ok] = 1
+    code[kkt_ok] = 0
     return Certification(
         status=_STATUS_VALUES[code],
         kkt_ok=kkt_ok,

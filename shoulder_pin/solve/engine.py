@@ -25,6 +25,7 @@ import logging
 
 import numpy as np
 
+from shoulder_pin.solve import kernel
 from shoulder_pin.solve.certify import certify, farkas_conditions, kkt_conditions
 from shoulder_pin.solve.exact import phase_one, primal_active_set
 from shoulder_pin.solve.least_violation import least_violation
@@ -61,17 +62,25 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
     opt = options or RecruitmentOptions()
     sc = Scaled(problem)
     n, k, m, p = problem.n, problem.k, problem.m, problem.p
-    F0, lam0, rank = pseudo_inverse_solution(sc, opt.rank_rtol)
     cand = Candidates.empty(n, k, m, p)
+    compiled = opt.solver == "auto" and kernel.use_kernel(problem, opt)
     lo, hi = problem.lower, problem.upper
     btol = opt.bound_tol_N
-    state0 = np.where(F0 < lo - btol, LOWER, np.where(F0 > hi + btol, UPPER, FREE))
-    rows0 = (
-        np.einsum("npm,nm->np", problem.G, F0) - problem.h > opt.inequality_tol
-        if p
-        else np.zeros((n, 0), dtype=bool)
-    )
-    inside = np.flatnonzero(row_all(state0 == FREE) & ~row_any(rows0))
+    if compiled:  # the compiled kernel settles most frames (and computes F0) in one sweep
+        codes = [METHOD_CODE[c] for c in ("pseudo-inverse", "predicted", "neighbour", "corrected")]
+        F0, lam0, rank, state0 = kernel.run_sweep(problem, opt, cand, codes)
+        rows0 = np.zeros((n, 0), dtype=bool)
+        left = np.flatnonzero(~cand.solved)
+        inside = left[row_all(state0[left] == FREE)]
+    else:
+        F0, lam0, rank = pseudo_inverse_solution(sc, opt.rank_rtol)
+        state0 = np.where(F0 < lo - btol, LOWER, np.where(F0 > hi + btol, UPPER, FREE))
+        rows0 = (
+            np.einsum("npm,nm->np", problem.G, F0) - problem.h > opt.inequality_tol
+            if p
+            else np.zeros((n, 0), dtype=bool)
+        )
+        inside = np.flatnonzero(row_all(state0 == FREE) & ~row_any(rows0))
     cand.offer(
         problem,
         inside,
@@ -131,6 +140,14 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
     if opt.solver == "piqp":
         run_piqp(todo)
         screen(np.flatnonzero(~cand.solved))
+    elif compiled:
+        # Frames the kernel did not settle (it tried the previous frame's face and the
+        # pseudo-inverse's violated bounds, with corrections): least violation first, then the
+        # batched predictions (with neighbours on both sides), then PIQP.
+        screen(todo)
+        todo = np.flatnonzero(~cand.solved & ~proven)
+        predict(problem, sc, todo, state0[todo], rows0[todo], cand, opt, first="predicted")
+        run_piqp(np.flatnonzero(~cand.solved & ~proven))
     else:
         # Seeds first (every SEED_STRIDE-th frame, all rounds), then every other frame from the
         # face of its nearest solved frame (consecutive frames almost always share it), two
@@ -185,16 +202,25 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         status=cert.status,
         method=np.asarray(METHODS)[method],
         residual=cert.residual,
-        multipliers=np.where(solved[:, None], cand.lam, np.nan),
-        inequality_multipliers=np.where(solved[:, None], cand.eta, np.nan),
-        farkas_y=np.where(cert.farkas_ok[:, None], cand.farkas_y, np.nan),
-        farkas_z=np.where(cert.farkas_ok[:, None], cand.farkas_z, np.nan),
+        multipliers=_only(solved, cand.lam),
+        inequality_multipliers=_only(solved, cand.eta),
+        farkas_y=_only(cert.farkas_ok, cand.farkas_y),
+        farkas_z=_only(cert.farkas_ok, cand.farkas_z),
         F0=F0,
         rank=rank,
         piqp_status=_names(n, piqp_status),
         piqp_max_abs_diff_N=piqp_diff,
         problem=problem,
     )
+
+
+def _only(rows: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Copy of x (n, c) with NaN rows where ``rows`` (n,) is False (x itself where none is)."""
+    if rows.all():
+        return x
+    out = x.copy()
+    out[~rows] = np.nan
+    return out
 
 
 def _names(n: int, names: dict[int, str]) -> np.ndarray:

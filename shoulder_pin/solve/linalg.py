@@ -11,6 +11,8 @@ eigen-decomposition with a rank-revealing threshold.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 FREE, LOWER, UPPER = 0, 1, 2
@@ -154,17 +156,38 @@ class Scaled:
 
     Attributes:
         s: E^-1/2, shape (n, m); A: A E^-1/2, shape (n, k, m); G: G E^-1/2, shape (n, p, m);
-        lo, hi: the bounds of x, shape (n, m); b, h: right-hand sides.
+        lo, hi: the bounds of x, shape (n, m); b, h: right-hand sides. Each is computed on
+        first use (the compiled kernel's runs mostly need none of them).
     """
 
     def __init__(self, problem) -> None:
         self.problem = problem
-        self.s = 1.0 / np.sqrt(problem.E)
-        self.A = problem.A * self.s[:, None, :]
-        self.G = problem.G * self.s[:, None, :]
-        self.lo = problem.lower / self.s
-        self.hi = problem.upper / self.s
         self.b, self.h = problem.b, problem.h
+
+    @functools.cached_property
+    def s(self) -> np.ndarray:
+        """E^-1/2, shape (n, m)."""
+        return 1.0 / np.sqrt(self.problem.E)
+
+    @functools.cached_property
+    def A(self) -> np.ndarray:
+        """A E^-1/2, shape (n, k, m)."""
+        return self.problem.A * self.s[:, None, :]
+
+    @functools.cached_property
+    def G(self) -> np.ndarray:
+        """G E^-1/2, shape (n, p, m)."""
+        return self.problem.G * self.s[:, None, :]
+
+    @functools.cached_property
+    def lo(self) -> np.ndarray:
+        """Lower bounds of x = E^1/2 F, shape (n, m)."""
+        return self.problem.lower / self.s
+
+    @functools.cached_property
+    def hi(self) -> np.ndarray:
+        """Upper bounds of x, shape (n, m)."""
+        return self.problem.upper / self.s
 
     @property
     def problem(self):

@@ -65,6 +65,13 @@ null-space QP of every frame whose pseudo-inverse solution violates a bound. Bot
 certifier and exact fallback, so they give the same forces and statuses."""
 
 
+KERNELS: tuple[str, ...] = ("auto", "numpy", "numba")
+"""``auto`` (default): the compiled kernel (:mod:`shoulder_pin.solve.kernel`, extra ``fast``)
+where numba is installed, else NumPy; ``numpy``: the batched NumPy proposers and certifier only;
+``numba``: the compiled kernel (an error without numba). Problems with extra rows G (or k != 3)
+always take the NumPy path. Both give the same forces (to rounding) and statuses."""
+
+
 @dataclasses.dataclass(frozen=True)
 class RecruitmentOptions:
     """Tolerances and solver settings of the engine (one object; every tolerance named here).
@@ -86,6 +93,8 @@ class RecruitmentOptions:
         piqp_max_iter: PIQP's iteration limit.
         exact_max_iter: iteration limit of the exact active-set method (per frame).
         solver: one of :data:`SOLVERS`.
+        kernel: one of :data:`KERNELS` (``solver="piqp"`` runs NumPy's proposers, with the
+            compiled certifier under ``auto``/``numba``).
     """
 
     residual_tol_Nm: float = 1e-9
@@ -98,10 +107,13 @@ class RecruitmentOptions:
     piqp_max_iter: int = 250
     exact_max_iter: int = 500
     solver: str = "auto"
+    kernel: str = "auto"
 
     def __post_init__(self) -> None:
         if self.solver not in SOLVERS:
             raise ValueError(f"solver {self.solver!r}: must be one of {', '.join(SOLVERS)}")
+        if self.kernel not in KERNELS:
+            raise ValueError(f"kernel {self.kernel!r}: must be one of {', '.join(KERNELS)}")
 
 
 def _row_max_abs(x: np.ndarray) -> np.ndarray:
@@ -116,7 +128,9 @@ def _as_frames(name: str, x, n: int, shape: tuple[int, ...]) -> np.ndarray:
     """``x`` as a float array of shape (n, *shape), broadcasting a per-problem value."""
     arr = np.asarray(x, dtype=float)
     if arr.shape == shape:
-        arr = np.ascontiguousarray(np.broadcast_to(arr, (n, *shape)))  # fast elementwise ops
+        if not np.all(np.isfinite(arr)):
+            raise RecruitmentInputError(f"{name}: not finite (at every frame)")
+        return np.repeat(arr[None], n, axis=0)  # contiguous: fast elementwise ops
     if arr.shape != (n, *shape):
         raise RecruitmentInputError(f"{name}: shape {arr.shape}, expected {shape} or {(n, *shape)}")
     if not np.all(np.isfinite(arr)):
