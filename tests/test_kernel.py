@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -166,3 +168,19 @@ def test_the_package_imports_and_runs_without_numba():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_ctrl_c_during_a_compiled_call_interrupts_after_it():
+    """A SIGINT inside the kernel's call (numba may be compiling) interrupts once it returns.
+
+    numba's compiler callbacks would swallow the KeyboardInterrupt; the kernel notes the signal
+    and hands it to the previous handler (here Python's: KeyboardInterrupt) after the call.
+    """
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with kernel._signals_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here: it must not raise
+            reached.append(True)
+    assert reached == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -25,7 +25,10 @@ compiles them (a few seconds), later runs load them.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 
 import numpy as np
 
@@ -345,6 +348,36 @@ def use_kernel(problem, options) -> bool:
     return AVAILABLE and supports(problem)
 
 
+@contextlib.contextmanager
+def _signals_deferred():
+    """Hold Ctrl-C (SIGINT) until the compiled call returns, then interrupt as usual.
+
+    numba compiles a function (or loads it from its disk cache) on its first call in a process,
+    through ctypes callbacks that swallow a KeyboardInterrupt raised inside them (printing an
+    "Exception ignored" traceback and running on): a Ctrl-C then would not stop the run. Here
+    the signal is only noted during the call and handed to the previous handler after it (the
+    compiled loops themselves take milliseconds). Outside the main thread (where Python runs
+    no signal handler) nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+    old = signal.getsignal(signal.SIGINT)
+    if old is None:  # a handler installed outside Python: leave it alone
+        yield
+        return
+    signal.signal(signal.SIGINT, lambda signum, frame: noted.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if noted and callable(old):
+        old(signal.SIGINT, None)  # the default handler raises KeyboardInterrupt
+    elif noted and old == signal.SIG_DFL:
+        raise KeyboardInterrupt
+
+
 def kkt_tolerances(options) -> np.ndarray:
     """The tolerances :func:`kkt_frame` takes, in its order."""
     return np.array(
@@ -360,19 +393,20 @@ def kkt_tolerances(options) -> np.ndarray:
 def kkt_conditions(problem, F, lam, options):
     """``certify.kkt_conditions`` by :func:`kkt_batch` (a batch without extra rows)."""
     c = np.ascontiguousarray
-    return kkt_batch(
-        c(problem.A),
-        c(problem.b),
-        c(problem.E),
-        c(problem.lower),
-        c(problem.upper),
-        c(F, dtype=float),
-        c(lam, dtype=float),
-        kkt_tolerances(options),
-    )
+    with _signals_deferred():
+        return kkt_batch(
+            c(problem.A),
+            c(problem.b),
+            c(problem.E),
+            c(problem.lower),
+            c(problem.upper),
+            c(F, dtype=float),
+            c(lam, dtype=float),
+            kkt_tolerances(options),
+        )
 
 
-def run_sweep(problem, options, cand, codes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def run_sweep(problem, options, cand, codes) -> tuple[np.ndarray, ...]:
     """Run :func:`sweep` on the batch, filling the candidates ``cand`` in place.
 
     Args:
@@ -390,24 +424,25 @@ def run_sweep(problem, options, cand, codes) -> tuple[np.ndarray, np.ndarray, np
     lam0 = np.empty((n, 3))
     rank = np.zeros(n, dtype=np.int64)
     state0 = np.zeros((n, m), dtype=np.int8)
-    sweep(
-        c(problem.A),
-        c(problem.b),
-        c(problem.E),
-        c(problem.lower),
-        c(problem.upper),
-        kkt_tolerances(options),
-        options.rank_rtol,
-        options.predict_rounds,
-        np.asarray(codes, dtype=np.int64),
-        cand.F,
-        cand.lam,
-        cand.state,
-        cand.method,
-        cand.solved,
-        F0,
-        lam0,
-        rank,
-        state0,
-    )
+    with _signals_deferred():
+        sweep(
+            c(problem.A),
+            c(problem.b),
+            c(problem.E),
+            c(problem.lower),
+            c(problem.upper),
+            kkt_tolerances(options),
+            options.rank_rtol,
+            options.predict_rounds,
+            np.asarray(codes, dtype=np.int64),
+            cand.F,
+            cand.lam,
+            cand.state,
+            cand.method,
+            cand.solved,
+            F0,
+            lam0,
+            rank,
+            state0,
+        )
     return F0, lam0, rank, state0
