@@ -9,6 +9,7 @@ with every muscle split in two heads (:mod:`shoulder_pin.bench.muscle_count`; ta
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import os
 import platform
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shoulder_pin.bench.kernel_timing import kernel_lines
+from shoulder_pin.bench.kernel_timing import recruitment_kernel_lines
 from shoulder_pin.bench.muscle_count import muscle_count_lines
 from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
@@ -147,7 +148,7 @@ def run_benchmark(
         f" max |dR| = {dR:.2e} N, status mismatches = {cmp['status_mismatches']}",
         f"peak memory: tracemalloc {peak / 2**20:.1f} MiB (one batched run),"
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
-        *kernel_lines(rec.problem, options, repeats),
+        *recruitment_kernel_lines(rec.problem, options, repeats),
         *stability_lines(motion, params, arm, options, fps_b),
         *kernel_lines(motion, params, arm, options, repeats, best, res),
         *opensim_lines(motion, params, so_frames, fps_b),
@@ -162,7 +163,8 @@ def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
     """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present)."""
     if not numba_available():
         return ["kernels: numba is not installed (the fast extra): NumPy kernels only"]
-    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, kernel="numpy")
+    numpy_only = dataclasses.replace(options, kernel="numpy")  # the recruitment's kernel too
+    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, numpy_only, repeats, kernel="numpy")
     cmp = compare(res.F, res.status, res_np.F, res_np.status)
     n = motion.n_frames
     return [

@@ -10,7 +10,9 @@ from shoulder_pin.solve.engine import solve
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
 
 
-def recruitment_cpu_s(problem: RecruitmentProblem, options: RecruitmentOptions, repeats: int):
+def recruitment_cpu_s(
+    problem: RecruitmentProblem, options: RecruitmentOptions, repeats: int
+) -> float:
     """Best CPU time of ``repeats`` solves of the batch [s], after one untimed warm-up solve.
 
     The warm-up keeps numba's compilation (or the loading of its on-disk cache) out of the time.
@@ -24,7 +26,9 @@ def recruitment_cpu_s(problem: RecruitmentProblem, options: RecruitmentOptions, 
     return best
 
 
-def kernel_lines(problem: RecruitmentProblem, options: RecruitmentOptions, repeats: int):
+def recruitment_kernel_lines(
+    problem: RecruitmentProblem, options: RecruitmentOptions, repeats: int
+):
     """One report line: the kernel ``options`` use, and the recruitment's CPU time per kernel.
 
     Args:
