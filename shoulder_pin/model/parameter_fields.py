@@ -9,6 +9,7 @@ these readers, so every section reports a bad value the same way.
 
 from __future__ import annotations
 
+import copy
 import math
 import sys
 from collections.abc import Mapping
@@ -165,3 +166,22 @@ def check_keys(node: Mapping[str, Any], allowed: tuple[str, ...] | set[str], whe
         raise ParameterError(
             f"unknown parameter key(s) {names} ({scope}: {', '.join(sorted(allowed))})"
         )
+
+
+_IMMUTABLE = frozenset({str, int, float, bool, type(None)})
+
+
+def copy_tree(tree: Any) -> Any:
+    """A deep copy of a parameter tree: dicts and lists copied, immutable leaves shared.
+
+    The same result as ``copy.deepcopy`` for what TOML gives (a few times faster, which counts in
+    a population study: every sample copies its parameters); any other leaf is deep-copied.
+    """
+    kind = type(tree)
+    if kind is dict or (kind not in _IMMUTABLE and isinstance(tree, Mapping)):
+        return {k: copy_tree(v) for k, v in tree.items()}
+    if kind is list:
+        return [copy_tree(v) for v in tree]
+    if kind in _IMMUTABLE:
+        return tree
+    return copy.deepcopy(tree)

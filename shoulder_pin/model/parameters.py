@@ -11,7 +11,6 @@ which is also how overrides are written, from Python and from the command line
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 from collections.abc import Mapping
@@ -31,6 +30,7 @@ from shoulder_pin.model.muscle_parameters import (
 )
 from shoulder_pin.model.parameter_fields import (
     check_keys,
+    copy_tree,
     flatten,
     parse_override,
     ranged,
@@ -219,7 +219,7 @@ class ModelParameters:
         Raises:
             ParameterError: an unknown key or a bad value, named.
         """
-        raw = copy.deepcopy(dict(self.raw))
+        raw = copy_tree(dict(self.raw))
         for key, value in overrides.items():
             set_key(raw, key, value)
         try:
@@ -327,7 +327,7 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
     segments, raw = with_segments(raw)
     sections = {name.split(".")[0] for name in (*_SCALARS, *_STRINGS)} | {"muscles"}
     check_keys(raw, sections | {"stability"}, "<top level>")
-    raw = {**raw, "stability": raw.get("stability", copy.deepcopy(_default_section("stability")))}
+    raw = {**raw, "stability": raw.get("stability", copy_tree(_default_section("stability")))}
     stability = stability_from_dict(raw["stability"])
     for section in sorted(sections):
         if section not in raw:
@@ -381,6 +381,6 @@ def parameters_from_dict(raw: Mapping[str, Any], source: str = "dict") -> ModelP
         load_distance_m=v["load.distance_m"],
         stability=stability,
         source=source,
-        raw=copy.deepcopy({**original, "stability": raw["stability"]}),
+        raw=copy_tree({**original, "stability": raw["stability"]}),
         segments=segments,
     )
