@@ -38,7 +38,7 @@ from shoulder_pin.model.kinematics import (
     singularity_measure,
 )
 from shoulder_pin.model.moment_arms import moment_arms
-from shoulder_pin.model.motion import ELBOW_FIELDS, Motion
+from shoulder_pin.model.motion import Motion, motion_slice
 from shoulder_pin.model.muscle_paths import muscle_paths
 from shoulder_pin.model.parameters import ModelParameters, load_parameters
 from shoulder_pin.model.wrapping import WrapState
@@ -93,7 +93,7 @@ def analyze(
         strict: raise instead of returning when a frame is not solved.
         loads: external loads (forces at a point of a segment, moments), constant or with one
             row per frame of the motion; applied through RNEA's external forces.
-        kernel: "auto" (numba's compiled kernels where installed), "numpy" or "numba".
+        kernel: "auto" (``options.kernel``), "numpy" or "numba": geometry and recruitment.
 
     Returns:
         The results table and its parts; frames that are not solved carry their status
@@ -118,10 +118,13 @@ def analyze(
         )
     params = params if params is not None else load_parameters()
     arm = arm if arm is not None else ArmModel(params)
+    options = options or RecruitmentOptions()
+    if kernel != "auto":  # one knob for the geometry's and the recruitment's kernels
+        options = dataclasses.replace(options, kernel=kernel)
     clock = _Clock(timings)
     q, qd, qdd = motion.q, motion.qd, motion.qdd
-    # Dynamics: the spherical RNEA gives M; Q = P M (the identity tested in test_arm_model) in
-    # the body form, RNEA on the Euler chain in the Euler form (where Q is the constraint).
+    # Dynamics: the spherical RNEA gives M; Q = P M (tested in test_arm_model) in the body form,
+    # RNEA on the Euler chain in the Euler form (where Q is the constraint).
     w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
     chain = _chain_dynamics(motion, arm, formulation, loads)
     if chain is None:  # the paper's rigid arm without external loads
@@ -131,7 +134,9 @@ def analyze(
         M, Q = chain.dynamics.M, chain.dynamics.Q
     _check_finite(motion, M if Q is None else np.concatenate([M, Q], axis=1))
     clock.lap("dynamics")
-    paths = muscle_paths(params, q, continuous=continuous, previous=wrap_state, kernel=kernel)
+    paths = muscle_paths(
+        params, q, continuous=continuous, previous=wrap_state, kernel=options.kernel
+    )
     arms = moment_arms(paths)
     if Q is None:
         Q = np.einsum("nij,nj->ni", arms.P, M)
@@ -297,22 +302,6 @@ class _Clock:
         now = time.perf_counter()
         self.timings[stage] = self.timings.get(stage, 0.0) + now - self.t
         self.t = now
-
-
-def motion_slice(motion: Motion, start: int, stop: int) -> Motion:
-    """Frames start..stop-1 of a motion, as a motion of its own (same name and metadata)."""
-    return Motion(
-        name=motion.name,
-        time_s=motion.time_s[start:stop],
-        q=motion.q[start:stop],
-        qd=motion.qd[start:stop],
-        qdd=motion.qdd[start:stop],
-        metadata={**motion.metadata, "frames": [start, stop]},
-        **{
-            f: None if getattr(motion, f) is None else getattr(motion, f)[start:stop]
-            for f in ELBOW_FIELDS
-        },
-    )
 
 
 def analyze_chunks(

@@ -252,3 +252,19 @@ def elevation_deg(q: np.ndarray) -> np.ndarray:
         q: (phi, theta, psi), shape (..., 3) [rad].
     """
     return np.degrees(np.arccos(np.clip(np.cos(np.asarray(q)[..., 1]), -1.0, 1.0)))
+
+
+def motion_slice(motion: Motion, start: int, stop: int) -> Motion:
+    """Frames start..stop-1 of a motion, as a motion of its own (same name and metadata)."""
+    return Motion(
+        name=motion.name,
+        time_s=motion.time_s[start:stop],
+        q=motion.q[start:stop],
+        qd=motion.qd[start:stop],
+        qdd=motion.qdd[start:stop],
+        metadata={**motion.metadata, "frames": [start, stop]},
+        **{
+            f: None if getattr(motion, f) is None else getattr(motion, f)[start:stop]
+            for f in ELBOW_FIELDS
+        },
+    )
