@@ -37,19 +37,22 @@ def numba_available() -> bool:
     return True
 
 
-def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length, arc, wrap, B, W):
+def _geometry_loop(
+    R, sc, origins, insertions, radii, stage, angles, vec, length, arc, wrap, B, W, end_normal
+):
     """Fill the outputs for every muscle i and frame j; returns the count of samples to redo.
 
-    Frames are the inner loop and its body has no branch, so that the compiler vectorizes it.
-    The transcendental functions are left to NumPy's vectorized ones: ``R`` (3, 3, n) is the
+    Frames are the inner loop (contiguous loads and stores; the loop is not vectorized by the
+    compiler, each sample is computed in scalar registers). The transcendental functions are
+    left to NumPy's vectorized ones, far faster than scalar calls here: ``R`` (3, 3, n) is the
     humerus rotation, ``sc`` (5, n) holds cos theta, sin and cos psi, sin and cos k theta.
     Stage 0 writes sin(gamma), cos(gamma), r/|O| and r/|I| into ``angles`` (4, m, n), which the
-    caller turns into the arc angle with the NumPy path's formula (in ``arc``); stage 1 does
-    the rest:
-    ``vec`` (2, 3, m, n) gets the directions at the insertion and at the origin; ``length``
-    and ``wrap`` (m, n), B and W (3, m, n) (the few outputs the pipeline needs: fewer streams
-    of stores, which bound the loop's speed). A sample with
-    a point not outside its sphere, not finite, or collinear is counted (then nothing is used).
+    caller turns into the arc angle with the NumPy path's formula (in ``arc``). Stage 1 does the
+    rest, writing only what the pipeline needs (fewer streams of stores, which bound the loop's
+    speed): ``vec`` (2, 3, m, n) the directions at the insertion and at the origin, ``length``
+    and ``wrap`` (m, n), B and W (3, m, n), and ``end_normal`` (m, 3) the plane at the last
+    frame. A sample with a point not outside its sphere, not finite, or collinear is counted
+    (then nothing is used).
     """
     m, n = origins.shape[0], R.shape[2]
     bad = 0
@@ -83,6 +86,8 @@ def _geometry_loop(R, sc, origins, insertions, radii, stage, angles, vec, length
                 continue
             inv_s = 1.0 / sin_g
             nx, ny, nz = cx * inv_s, cy * inv_s, cz * inv_s
+            if j == n - 1:  # the plane at the last frame: the state a next chunk starts from
+                end_normal[i, 0], end_normal[i, 1], end_normal[i, 2] = nx, ny, nz
             w = arc[i, j] > 0.0
             seg_o = math.sqrt(a * a - r * r)
             seg_i = math.sqrt(b * b - r * r)
@@ -158,7 +163,8 @@ class CompiledGeometry:
     Attributes:
         length: path lengths, (n, m) [m]; wrapped: on the sphere, (n, m); arc: arc angle,
         (n, m) [rad]; direction_insertion, direction_origin: unit directions, (n, m, 3);
-        B, W: moment arms, (n, 3, m) [m] (see :class:`~shoulder_pin.model.moment_arms.MomentArms`).
+        B, W: moment arms, (n, 3, m) [m] (see :class:`~shoulder_pin.model.moment_arms.MomentArms`);
+        end_normal: the plane normal of each path at the last frame, (m, 3).
     """
 
     length: np.ndarray
@@ -168,6 +174,7 @@ class CompiledGeometry:
     direction_origin: np.ndarray
     B: np.ndarray
     W: np.ndarray
+    end_normal: np.ndarray
 
 
 def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> CompiledGeometry | None:
@@ -198,7 +205,8 @@ def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> CompiledGeo
         np.ascontiguousarray(params.insertions_humerus_m),
         np.ascontiguousarray(params.wrap_radii_m, dtype=float),
     )
-    outputs = (directions, length, arc, wrapped, B, W)
+    end_normal = np.empty((m, 3))
+    outputs = (directions, length, arc, wrapped, B, W, end_normal)
     kernel = _kernel()
     if kernel(*args, 0, angles, *outputs):
         return None
@@ -212,5 +220,6 @@ def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> CompiledGeo
         direction_insertion=directions[0].transpose(2, 1, 0),
         direction_origin=directions[1].transpose(2, 1, 0),
         B=B.transpose(2, 0, 1),
+        end_normal=end_normal,
         W=W.transpose(2, 0, 1),
     )

@@ -124,8 +124,7 @@ class MusclePaths:
         """The wrap state at the last frame, to continue the sequence in another call."""
         if self.compiled is None:
             return self.wrap.end_state()
-        last = muscle_paths(self.params, self.q[-1:], continuous=False, kernel="numpy")
-        return last.wrap.end_state()
+        return WrapState(normal=self.compiled.end_normal, wrapped=self.compiled.wrapped[-1])
 
     def points(self, n_arc: int = 16) -> np.ndarray:
         """Polylines for drawing, shape (n, n_muscles, n_arc + 2, 3) [m], fixed frame."""
