@@ -9,7 +9,11 @@ see :mod:`shoulder_pin.io.opensim_model`) on them.
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -77,5 +81,24 @@ def time_static_optimization(
     still = params.with_overrides({"rhythm.scapular_ratio": 0.0})
     model_file = write_osim(workdir / "still.osim", still)
     t0, c0 = time.perf_counter(), time.process_time()
-    times, _ = static_optimization(model_file, motion, workdir)
+    with _console_to(workdir / "opensim_console.txt"):  # OpenSim prints every frame's iterations
+        times, _ = static_optimization(model_file, motion, workdir)
     return time.perf_counter() - t0, time.process_time() - c0, len(times)
+
+
+@contextlib.contextmanager
+def _console_to(path: Path) -> Iterator[None]:
+    """Send what native code writes to this process's stdout and stderr into ``path``."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with open(path, "wb") as sink:
+        os.dup2(sink.fileno(), 1)
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            for fd in saved:
+                os.close(fd)
