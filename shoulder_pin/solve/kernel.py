@@ -81,53 +81,45 @@ def kkt_frame(A, b, E, lo, hi, j, F, lam, q, tol, residual, nu):
     """
     k, m = A.shape[1], A.shape[2]
     btol = tol[0]
-    F_ok = True
+    # Branch-free: x * 0 is 0 for finite x and NaN otherwise, comparisons combine with & (about
+    # three times faster than early exits and short-circuit tests).
+    F_bad = 0.0
     for i in range(m):
-        F_ok = F_ok and math.isfinite(F[q, i])
-    if not F_ok:
-        for r in range(k):
-            residual[q, r] = np.nan
-        for i in range(m):
-            nu[q, i] = np.nan
-        return False
-    finite = True
+        F_bad += F[q, i] * 0.0
+    lam_bad = 0.0
     for r in range(k):
-        finite = finite and math.isfinite(lam[q, r])
+        lam_bad += lam[q, r] * 0.0
     b_max = 0.0
     for r in range(k):
         b_max = max(b_max, abs(b[j, r]))
     res_tol = tol[1] + tol[2] * b_max
-    ok = finite
+    ok = (F_bad == 0.0) & (lam_bad == 0.0)
     for r in range(k):
         res = 0.0
         for i in range(m):
             res += A[j, r, i] * F[q, i]
         residual[q, r] = res - b[j, r]
-        if not abs(res - b[j, r]) <= res_tol:
-            ok = False
+        ok &= abs(res - b[j, r]) <= res_tol
     g_max = 0.0
     a_max = 0.0
     for i in range(m):
         g = 2.0 * E[j, i] * F[q, i]
         at = 0.0
-        if finite:
-            for r in range(k):
-                at += A[j, r, i] * lam[q, r]
+        for r in range(k):
+            at += A[j, r, i] * lam[q, r]
         nu[q, i] = g - at
         g_max = max(g_max, abs(g))
         a_max = max(a_max, abs(at))
     stol = tol[3] * (g_max + a_max + 1e-300)
     for i in range(m):
         f, lo_i, hi_i, nu_i = F[q, i], lo[j, i], hi[j, i], nu[q, i]
-        at_lo = f <= lo_i + btol
-        at_hi = f >= hi_i - btol
-        if not (f >= lo_i - btol and f <= hi_i + btol):
-            ok = False
-        if not (at_hi or nu_i >= -stol):
-            ok = False
-        if not (at_lo or nu_i <= stol):
-            ok = False
-    if not finite:
+        ok &= (f >= lo_i - btol) & (f <= hi_i + btol)
+        ok &= (f >= hi_i - btol) | (nu_i >= -stol)  # at the upper bound, or nu not below -stol
+        ok &= (f <= lo_i + btol) | (nu_i <= stol)  # at the lower bound, or nu not above stol
+    if F_bad != 0.0:  # as certify.kkt_conditions: no residual or nu for a non-finite F
+        for r in range(k):
+            residual[q, r] = np.nan
+    if F_bad != 0.0 or lam_bad != 0.0:
         for i in range(m):
             nu[q, i] = np.nan
     return ok
@@ -135,16 +127,63 @@ def kkt_frame(A, b, E, lo, hi, j, F, lam, q, tol, residual, nu):
 
 @_jit
 def kkt_batch(A, b, E, lo, hi, F, lam, tol):
-    """:func:`kkt_frame` on every frame: ok (n,), residual A F - b (n, k), nu (n, m).
+    """The certifier's KKT conditions on every frame: ok (n,), A F - b (n, k), nu (n, m).
 
-    The compiled backend of ``certify.kkt_conditions`` for batches without extra rows.
+    The compiled backend of ``certify.kkt_conditions`` for batches without extra rows: the
+    conditions of :func:`kkt_frame`, written as one loop over the frames (the shapes hoisted
+    out of it, the tests combined with &: about three times faster than a call of
+    :func:`kkt_frame` per frame, which LLVM does not unroll as well). Tested equal to the NumPy
+    certifier and to :func:`kkt_frame`.
     """
     n, k, m = A.shape
     ok = np.zeros(n, dtype=np.bool_)
     residual = np.empty((n, k))
     nu = np.empty((n, m))
+    btol = tol[0]
     for j in range(n):
-        ok[j] = kkt_frame(A, b, E, lo, hi, j, F, lam, j, tol, residual, nu)
+        F_bad = 0.0  # x * 0 is 0 for a finite x, NaN otherwise
+        for i in range(m):
+            F_bad += F[j, i] * 0.0
+        lam_bad = 0.0
+        for r in range(k):
+            lam_bad += lam[j, r] * 0.0
+        b_max = 0.0
+        for r in range(k):
+            b_max = max(b_max, abs(b[j, r]))
+        res_tol = tol[1] + tol[2] * b_max
+        good = (F_bad == 0.0) & (lam_bad == 0.0)
+        for r in range(k):
+            res = 0.0
+            for i in range(m):
+                res += A[j, r, i] * F[j, i]
+            residual[j, r] = res - b[j, r]
+            good &= abs(res - b[j, r]) <= res_tol
+        g_max = 0.0
+        a_max = 0.0
+        for i in range(m):
+            g = 2.0 * E[j, i] * F[j, i]
+            at = 0.0
+            for r in range(k):
+                at += A[j, r, i] * lam[j, r]
+            nu[j, i] = g - at
+            g_max = max(g_max, abs(g))
+            a_max = max(a_max, abs(at))
+        stol = tol[3] * (g_max + a_max + 1e-300)
+        for i in range(m):
+            f, lo_i, hi_i, v = F[j, i], lo[j, i], hi[j, i], nu[j, i]
+            good &= (
+                (f >= lo_i - btol)
+                & (f <= hi_i + btol)
+                & ((f >= hi_i - btol) | (v >= -stol))
+                & ((f <= lo_i + btol) | (v <= stol))
+            )
+        ok[j] = good
+        if F_bad != 0.0:
+            for r in range(k):
+                residual[j, r] = np.nan
+        if F_bad != 0.0 or lam_bad != 0.0:
+            for i in range(m):
+                nu[j, i] = np.nan
     return ok, residual, nu
 
 
