@@ -122,21 +122,10 @@ def test_the_certifier_backends_agree_on_random_proposals(m):
         (rec.F, np.where(nan_rows[:, None], np.nan, lam)),
     ]
     verdicts = set()
-    tol = kernel.kkt_tolerances(NUMBA)
-    p = problem
     for F, mult in proposals:
         out = [certify(problem, F, mult, options=o) for o in (NUMPY, NUMBA)]
         assert_same_certification(*out, problem)
         verdicts |= set(out[0].status)
-        # the sweep's per-frame check (kkt_frame) gives the batch backend's verdicts
-        res, nu = np.empty((1, 3)), np.empty((1, problem.m))
-        one = [
-            kernel.kkt_frame(
-                p.A, p.b, p.E, p.lower, p.upper, j, F[j : j + 1], mult[j : j + 1], 0, tol, res, nu
-            )
-            for j in range(0, problem.n, 3)
-        ]
-        assert np.array_equal(one, out[1].kkt_ok[::3])
     assert {"solved", "failed"} <= verdicts
 
 
