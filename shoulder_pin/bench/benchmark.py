@@ -9,7 +9,6 @@ with every muscle split in two heads (:mod:`shoulder_pin.bench.muscle_count`; ta
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.util
 import os
 import platform
@@ -163,8 +162,7 @@ def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
     """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present)."""
     if not numba_available():
         return ["kernels: numba is not installed (the fast extra): NumPy kernels only"]
-    numpy_only = dataclasses.replace(options, kernel="numpy")  # the recruitment's kernel too
-    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, numpy_only, repeats, kernel="numpy")
+    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, kernel="numpy")
     cmp = compare(res.F, res.status, res_np.F, res_np.status)
     n = motion.n_frames
     return [
