@@ -162,13 +162,14 @@ def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
     """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present)."""
     if not numba_available():
         return ["kernels: numba is not installed (the fast extra): NumPy kernels only"]
-    t_np, _, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, kernel="numpy")
+    t_np, split, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, "numpy")
     cmp = compare(res.F, res.status, res_np.F, res_np.status)
     n = motion.n_frames
     return [
         f"kernels: numba {n / best:,.0f} frames/s, NumPy only {n / t_np:,.0f} frames/s"
         f" (CPU {cpu_np:.3f} s): ratio {t_np / best:.2f}; max |dF| = {cmp['max_dF_N']:.2e} N,"
-        f" status mismatches = {cmp['status_mismatches']}"
+        f" status mismatches = {cmp['status_mismatches']}",
+        "  NumPy only, split: " + ", ".join(f"{k} {split.get(k, 0.0):.3f} s" for k in STAGES),
     ]
 
 
@@ -192,7 +193,7 @@ def opensim_lines(motion, params, so_frames: int, fps_b: float) -> list[str]:
 
 
 def stability_lines(motion, params, arm, options, fps_free: float) -> list[str]:
-    """One run per stability mode (constraint: circle, ellipse; penalty) beside the free rate."""
+    """Each stability mode (constraint: circle, ellipse; penalty), best of two, beside the free."""
     lines = []
     for label, over in (
         ("constraint, circle", {"stability.mode": "constraint", "stability.shape": "circle"}),
@@ -200,16 +201,14 @@ def stability_lines(motion, params, arm, options, fps_free: float) -> list[str]:
         ("penalty", {"stability.mode": "penalty"}),
     ):
         p = params.with_overrides(over)
-        t0 = time.perf_counter()
-        res = analyze(motion, p, arm=arm, options=options)
-        dt = time.perf_counter() - t0
+        dt, _, res, _ = _best_run(motion, p, arm, options, 2)
         cuts = (
             f", cut frames {int(np.sum(res.cone.n_cuts > 0))}, rounds {res.cone.rounds}"
             if res.cone is not None
             else ""
         )
         lines.append(
-            f"stability {label}: {dt:.3f} s (one run) = {motion.n_frames / dt:,.0f} frames/s"
+            f"stability {label}: {dt:.3f} s (best of 2) = {motion.n_frames / dt:,.0f} frames/s"
             f" ({fps_free:,.0f} without); solved {int(np.sum(res.status == SOLVED))}{cuts}"
         )
     return lines
