@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from shoulder_pin.bench.machine import machine_scaling
 from shoulder_pin.model.parameters import load_parameters
 from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.parallel import analyze_parallel
@@ -63,8 +64,14 @@ def main() -> None:
         f"speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {100 * speedup / 2:.0f} %);"
         f" max |dF| between them = {np.max(np.abs(forces[1] - forces[2])):.2e} N"
     )
+    alone, both, ceiling = machine_scaling()
     print(
-        f"frames_per_s_1={rates[1]:.0f} frames_per_s_2={rates[2]:.0f} efficiency={speedup / 2:.3f}"
+        f"the machine's own scaling (two independent processes of 150-frame analyses):"
+        f" {alone:.0f}/s alone, {both:.0f}/s for both = {100 * ceiling:.0f} %"
+    )
+    print(
+        f"frames_per_s_1={rates[1]:.0f} frames_per_s_2={rates[2]:.0f}"
+        f" efficiency={speedup / 2:.3f} machine_efficiency={ceiling:.3f}"
     )
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from distributed import Client, LocalCluster
 
+from shoulder_pin.bench.machine import machine_scaling
 from shoulder_pin.studies import study
 
 TARGET_SAMPLES = 10_000
@@ -102,6 +103,12 @@ def main() -> None:
                 f" (workers' CPU {1e3 * c / args.samples:.1f} ms/sample; load average {load:.1f})"
             )
         print(f"scaling efficiency 1 -> 2 workers: {100 * eff:.0f} % (target > 80 %)")
+        alone, both, ceiling = machine_scaling()
+        print(
+            f"the machine's own scaling (two independent processes of 150-frame analyses):"
+            f" {alone:.0f}/s alone, {both:.0f}/s for both = {100 * ceiling:.0f} %; the study's"
+            f" efficiency is {100 * eff / ceiling:.0f} % of that"
+        )
         print(
             f"10 000 samples at the 2-worker rate: {TARGET_SAMPLES / r2:.0f} s"
             f" (target < {TARGET_S:.0f} s)"
@@ -118,7 +125,10 @@ def main() -> None:
             f"on 2 idle cores (from the workers' CPU time): {idle:.1f} samples/s,"
             f" 10 000 samples in {TARGET_SAMPLES / idle:.0f} s"
         )
-        print(f"samples_per_s_1={r1:.2f} samples_per_s_2={r2:.2f} efficiency={eff:.3f}")
+        print(
+            f"samples_per_s_1={r1:.2f} samples_per_s_2={r2:.2f} efficiency={eff:.3f}"
+            f" machine_efficiency={ceiling:.3f}"
+        )
 
 
 if __name__ == "__main__":

@@ -124,3 +124,12 @@ def test_benchmark_report_keeps_its_lines_and_its_agreement(params):
     so = next(line for line in lines if line.startswith("OpenSim"))
     if os.environ.get("CI") or importlib.util.find_spec("opensim") is not None:
         assert re.search(r"for 1[12] frames = [\d.,]+ frames/s", so), so
+
+
+def test_machine_scaling_measures_one_process_and_two():
+    """The machine's 1 -> 2 process scaling: both rates measured, efficiency their ratio / 2."""
+    from shoulder_pin.bench.machine import machine_scaling
+
+    alone, both, efficiency = machine_scaling(seconds=0.5)
+    assert alone > 0 and both > 0
+    assert efficiency == both / (2 * alone)
