@@ -6,5 +6,8 @@ The only room that imports PIQP. Modules: :mod:`~shoulder_pin.solve.problem` (th
 :mod:`~shoulder_pin.solve.predict`, :mod:`~shoulder_pin.solve.piqp_qp`,
 :mod:`~shoulder_pin.solve.least_violation`, :mod:`~shoulder_pin.solve.exact`), the engine that
 runs them (:mod:`~shoulder_pin.solve.engine`), its answer (:mod:`~shoulder_pin.solve.result`) and
-the array entry point :func:`~shoulder_pin.solve.recruitment.recruit`.
+the array entry point :func:`~shoulder_pin.solve.recruitment.recruit`. With the ``fast`` extra,
+:mod:`~shoulder_pin.solve.kernel` (loops in :mod:`~shoulder_pin.solve.kernel_loops`, the only
+importer of numba here) settles most frames in one compiled sweep and checks the certifier's KKT
+conditions compiled (``RecruitmentOptions(kernel=...)``).
 """
