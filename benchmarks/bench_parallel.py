@@ -3,8 +3,9 @@
 Run: ``python benchmarks/bench_parallel.py [--frames 400000] [--chunk-frames 50000]``.
 
 Times the same motion (the slow abduction with conjunct rotation, ``--frames`` frames) through
-``analyze_parallel`` with one worker (the chunks in this process) and with two worker processes,
-each the best of ``--repeats`` runs after a warm-up, and checks that both give the same forces.
+``analyze_parallel`` with one worker (the chunks in this process) and with two worker processes
+already started (a pool passed as ``executor``; their start-up is printed apart), each the best
+of ``--repeats`` runs after a warm-up, and checks that both give the same forces.
 Prints the frame rates, the speed-up and the scaling efficiency speed-up / 2. On a shared machine
 the rates depend on the other users' load (printed beside them). The last line is
 ``frames_per_s_1=X frames_per_s_2=Y efficiency=Z``.
@@ -13,6 +14,8 @@ the rates depend on the other users' load (printed beside them). The last line i
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import multiprocessing
 import os
 import time
 
@@ -24,12 +27,16 @@ from shoulder_pin.paper.movements import builtin_motion
 from shoulder_pin.parallel import analyze_parallel
 
 
-def timed(motion, params, workers: int, chunk_frames: int, repeats: int):
+def timed(motion, params, workers: int, chunk_frames: int, repeats: int, pool=None):
     """The best wall time of ``repeats`` runs, and the forces of the last one."""
     best, F = np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        parts = list(analyze_parallel(motion, params, workers=workers, chunk_frames=chunk_frames))
+        parts = list(
+            analyze_parallel(
+                motion, params, workers=workers, chunk_frames=chunk_frames, executor=pool
+            )
+        )
         best = min(best, time.perf_counter() - t0)
         F = np.concatenate([r.F for r in parts])
     return best, F
@@ -45,20 +52,27 @@ def main() -> None:
     params = load_parameters()
     motion = builtin_motion("slow-abduction-rotation", args.frames)
     warm = builtin_motion("slow-abduction-rotation", 2 * 2000)
-    for w in (1, 2):
-        list(analyze_parallel(warm, params, workers=w, chunk_frames=2000))
+    list(analyze_parallel(warm, params, workers=1, chunk_frames=2000))
     print(
         f"analyze_parallel: slow-abduction-rotation, {args.frames} frames, chunks of"
         f" {args.chunk_frames}; {os.cpu_count()} cores"
     )
-    rates, forces = {}, {}
-    for w in (1, 2):
-        t, forces[w] = timed(motion, params, w, args.chunk_frames, args.repeats)
-        rates[w] = args.frames / t
-        print(
-            f"{w} worker{'s' if w > 1 else ' '}: {t:.2f} s (best of {args.repeats}) ="
-            f" {rates[w]:,.0f} frames/s (load average {os.getloadavg()[0]:.1f})"
-        )
+    ctx = multiprocessing.get_context("spawn")
+    t0 = time.perf_counter()
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        list(analyze_parallel(warm, params, workers=2, chunk_frames=2000, executor=pool))
+        print(f"two workers started, with a first small run: {time.perf_counter() - t0:.2f} s")
+        rates, forces = {}, {}
+        for w in (1, 2):
+            t, forces[w] = timed(
+                motion, params, w, args.chunk_frames, args.repeats, pool if w == 2 else None
+            )
+            rates[w] = args.frames / t
+            print(
+                f"{w} worker{'s' if w > 1 else ' '}: {t:.2f} s (best of {args.repeats}"
+                f"{', processes started' if w > 1 else ', in this process'}) ="
+                f" {rates[w]:,.0f} frames/s (load average {os.getloadavg()[0]:.1f})"
+            )
     speedup = rates[2] / rates[1]
     print(
         f"speed-up 1 -> 2 workers: {speedup:.2f} (efficiency {100 * speedup / 2:.0f} %);"

@@ -6,6 +6,8 @@ its chunk from the wrap state of the frame before it (see :func:`analyze_paralle
 
 from __future__ import annotations
 
+import concurrent.futures
+import multiprocessing
 from collections.abc import Iterator, Sequence
 
 from shoulder_pin.model.arm import ArmModel
@@ -41,6 +43,7 @@ def analyze_parallel(
     continuous: bool = True,
     options: RecruitmentOptions | None = None,
     loads: Sequence[ExternalLoad] = (),
+    executor: concurrent.futures.Executor | None = None,
 ) -> Iterator[Results]:
     """:func:`analyze_chunks` on ``workers`` processes (long recordings), in order.
 
@@ -50,11 +53,18 @@ def analyze_parallel(
     if that one frame is an exact collinear tie. At most ``2 * workers`` chunks are in flight
     (memory bounded by them).
 
+    A worker process takes about 3 s to start here (importing Pinocchio, loading the compiled
+    kernels), as long as one core analyses some 400 000 frames: for repeated calls, start the
+    processes once and pass them as ``executor``.
+
     Args:
         motion, params, formulation, continuous, options, loads: as for :func:`analyze`.
-        workers: processes (1: no process, the chunks in this one).
+        workers: processes (1 and no ``executor``: no process, the chunks in this one).
         chunk_frames: frames per chunk (default: the motion split in ``4 * workers`` chunks of
             at least 5 000 frames).
+        executor: a process pool to run the chunks on (kept open by the caller, e.g. a
+            ``concurrent.futures.ProcessPoolExecutor`` with the "spawn" context); None starts
+            ``workers`` processes for this call.
 
     Yields:
         The results of consecutive chunks, in order.
@@ -80,18 +90,23 @@ def analyze_parallel(
         )
         for start in range(0, n, chunk_frames)
     )
+    if executor is not None:
+        yield from _in_flight(executor, jobs, workers)
+        return
     if workers <= 1:
         yield from map(_analyze_part, jobs)
         return
-    import concurrent.futures
-    import multiprocessing
-
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-        pending: list = []
-        for job in jobs:
-            pending.append(pool.submit(_analyze_part, job))
-            if len(pending) >= 2 * workers:
-                yield pending.pop(0).result()
-        for fut in pending:
-            yield fut.result()
+        yield from _in_flight(pool, jobs, workers)
+
+
+def _in_flight(pool: concurrent.futures.Executor, jobs, workers: int) -> Iterator[Results]:
+    """The jobs' results in order, at most ``2 * workers`` submitted and not yet yielded."""
+    pending: list = []
+    for job in jobs:
+        pending.append(pool.submit(_analyze_part, job))
+        if len(pending) >= 2 * max(workers, 1):
+            yield pending.pop(0).result()
+    for fut in pending:
+        yield fut.result()
