@@ -362,3 +362,31 @@ def _toml(spec: dict) -> str:
         lines.append(f'[parameters."{key}"]')
         lines += [f"{k} = {json.dumps(v)}" for k, v in dist.items()]
     return "\n".join(lines) + "\n"
+
+
+def test_a_recorded_movement_with_a_load_runs_as_read(tmp_path):
+    """A recorded .mot movement with 1 kg in the hand runs as the file reads, with that load.
+
+    Only body weight varies, which leaves the reaction in newtons alone: every sample's peak
+    reaction [N] is the analysis of the file as read, with the load.
+    """
+    from shoulder_pin.io.motion_files import read_motion_file
+    from shoulder_pin.io.motion_writing import write_motion_file
+    from shoulder_pin.model.parameters import load_parameters
+
+    recording = write_motion_file(
+        tmp_path / "recorded.mot", builtin_motion("slow-abduction-rotation", 40)
+    )
+    spec = copy.deepcopy(SPEC)
+    spec["study"]["samples"] = 4
+    spec["movements"] = [{"file": str(recording), "label": "rec", "load_kg": 1.0}]
+    spec["parameters"] = {k: v for k, v in SPEC["parameters"].items() if k == "body.weight_N"}
+    res = study(spec, out=tmp_path / "s", workers=0, figures=False)
+    peaks = np.array(res.samples.column("rec/peak_R_N").to_pylist())
+    loaded = load_parameters().with_overrides({"load.mass_kg": 1.0})
+    ref = analyze(read_motion_file(recording), loaded)
+    expected = float(np.max(np.linalg.norm(ref.R, axis=1)))
+    assert peaks.shape == (4,)
+    assert np.allclose(peaks, expected, rtol=1e-12, atol=0.0)
+    unloaded = float(np.max(np.linalg.norm(analyze(read_motion_file(recording)).R, axis=1)))
+    assert expected > unloaded + 1.0  # the load is applied
