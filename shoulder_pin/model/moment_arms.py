@@ -15,7 +15,8 @@ import dataclasses
 import numpy as np
 
 from shoulder_pin.model.kinematics import projection_matrix
-from shoulder_pin.model.muscle_paths import MusclePaths
+from shoulder_pin.model.muscle_paths import MusclePaths, frames_last
+from shoulder_pin.model.wrapping import matvec_rows
 
 ROWS: tuple[str, ...] = ("phi", "theta", "psi")
 """Row labels of W: plane of elevation, elevation, axial rotation."""
@@ -47,16 +48,8 @@ def moment_arms(paths: MusclePaths) -> MomentArms:
     P = projection_matrix(paths.q)
     if paths.compiled is not None:
         return MomentArms(B=paths.compiled.B, P=P, W=paths.compiled.W, names=paths.names)
-    m = np.moveaxis(np.moveaxis(paths.moments_about_joint(), -1, 0), 1, -1)  # (3, n_mus, n)
+    m = frames_last(paths.moments_about_joint())  # (3, n_muscles, n), fixed frame
     Rt = np.ascontiguousarray(np.moveaxis(paths.R_humerus, 0, -1))  # (3, 3, n)
-    Pt = np.ascontiguousarray(np.moveaxis(P, 0, -1))
-    B, W = np.empty(m.shape), np.empty(m.shape)  # (3, n_muscles, n)
-    for i in range(3):
-        np.multiply(Rt[0, i], m[0], out=B[i])
-        B[i] += Rt[1, i] * m[1]
-        B[i] += Rt[2, i] * m[2]
-    for i in range(3):
-        np.multiply(Pt[i, 0], B[0], out=W[i])
-        W[i] += Pt[i, 1] * B[1]
-        W[i] += Pt[i, 2] * B[2]
+    B = matvec_rows(np.swapaxes(Rt, 0, 1)[:, :, None], m)  # R^T m
+    W = matvec_rows(np.ascontiguousarray(np.moveaxis(P, 0, -1))[:, :, None], B)  # P B
     return MomentArms(B=np.moveaxis(B, -1, 0), P=P, W=np.moveaxis(W, -1, 0), names=paths.names)

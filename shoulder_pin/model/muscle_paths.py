@@ -18,7 +18,13 @@ import numpy as np
 from shoulder_pin.model.geometry_kernel import CompiledGeometry, muscle_geometry, use_numba
 from shoulder_pin.model.kinematics import humerus_rotation, rot_x
 from shoulder_pin.model.parameters import ModelParameters
-from shoulder_pin.model.wrapping import SphereWrap, WrapState, cross_rows, wrap_sphere
+from shoulder_pin.model.wrapping import (
+    SphereWrap,
+    WrapState,
+    cross_rows,
+    matvec_rows,
+    wrap_sphere,
+)
 
 
 def scapula_rotation(params: ModelParameters, q: np.ndarray) -> np.ndarray:
@@ -36,13 +42,8 @@ def _rotated_points(R: np.ndarray, points: np.ndarray) -> np.ndarray:
     """
     lead = R.shape[:-2]
     Rt = np.ascontiguousarray(np.moveaxis(R, (-2, -1), (0, 1)))  # (3, 3, ...)
-    X = points.reshape(*points.shape, *([1] * len(lead)))  # (n_points, 3, 1, ...)
-    out = np.empty((3, points.shape[0], *lead))
-    for i in range(3):
-        np.multiply(Rt[i, 0], X[:, 0], out=out[i])
-        out[i] += Rt[i, 1] * X[:, 1]
-        out[i] += Rt[i, 2] * X[:, 2]
-    return out
+    X = points.T.reshape(3, points.shape[0], *([1] * len(lead)))  # (3, n_points, 1, ...)
+    return matvec_rows(Rt[:, :, None], X)
 
 
 def _as_vectors(parts: np.ndarray) -> np.ndarray:
@@ -139,9 +140,9 @@ class MusclePaths:
         on the joint, and equal to ``T_O x d_O`` at the origin-side contact point T_O.
         """
         w = self.wrap
-        moment = cross_rows(_frames_last(w.insertion), _frames_last(w.direction_insertion))
+        moment = cross_rows(frames_last(w.insertion), frames_last(w.direction_insertion))
         if np.any(self.centres):
-            moment += cross_rows(_frames_last(self.centres), _frames_last(w.direction_origin))
+            moment += cross_rows(frames_last(self.centres), frames_last(w.direction_origin))
         return _as_vectors(moment)
 
     def force_directions(self, side: str) -> np.ndarray:
@@ -159,7 +160,12 @@ class MusclePaths:
         raise ValueError(f"force side {side!r}: must be 'origin' or 'insertion'")
 
 
-def _frames_last(v: np.ndarray) -> np.ndarray:
+def _no_centres(shape: tuple[int, ...]) -> np.ndarray:
+    """Zero sphere centres (every sphere on the joint), component first: a read-only view."""
+    return np.broadcast_to(np.zeros(()), shape)
+
+
+def frames_last(v: np.ndarray) -> np.ndarray:
     """Points (n, n_points, 3) as a (3, n_points, n) view (contiguous for this module's arrays)."""
     return np.moveaxis(np.moveaxis(v, -1, 0), 1, -1)
 
@@ -209,7 +215,7 @@ def muscle_paths(
         origins -= centres
         insertions -= centres
     else:
-        centres = np.zeros_like(origins)
+        centres = _no_centres(origins.shape)
     centres, origins, insertions = (_as_vectors(v) for v in (centres, origins, insertions))
     wrap = wrap_sphere(
         origins,
@@ -229,7 +235,7 @@ def _compiled_paths(params: ModelParameters, q: np.ndarray, R: np.ndarray, geo) 
         q=q,
         R_humerus=R,
         names=params.muscle_names,
-        centres=np.zeros((*shape, 3)),
+        centres=_as_vectors(_no_centres((3, shape[1], shape[0]))),
         compiled=geo,
         params=params,
     )

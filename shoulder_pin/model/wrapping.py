@@ -384,3 +384,17 @@ def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack(
         [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
     )
+
+
+def matvec_rows(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """M v for component-first arrays: M (3, 3, ...) and v (3, ...), broadcast; shape (3, ...).
+
+    Written as sums of products of the components (no einsum over the short axes), so that with
+    frames last the inner loops run over the frames.
+    """
+    out = np.empty((3, *np.broadcast_shapes(M.shape[2:], v.shape[1:])))
+    for i in range(3):
+        np.multiply(M[i, 0], v[0], out=out[i])
+        out[i] += M[i, 1] * v[1]
+        out[i] += M[i, 2] * v[2]
+    return out
