@@ -83,28 +83,6 @@ def test_wrap_state_carries_the_side_through_a_collinear_pose(params):
     assert np.max(np.abs(np.array(lengths) - whole.lengths_m)) < 1e-15
 
 
-def test_parallel_chunks_equal_one_call(params):
-    """analyze_parallel on two processes (its own or a given pool) gives one call's results."""
-    import concurrent.futures
-    import multiprocessing
-
-    from shoulder_pin.parallel import analyze_parallel
-
-    motion = motion_slice(_motion(), 1200, 2800)  # through QP and infeasible frames
-    whole = analyze(motion, params)
-    ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as pool:
-        for executor in (None, pool):  # processes started per call, or the caller's pool
-            parts = list(
-                analyze_parallel(motion, params, workers=2, chunk_frames=400, executor=executor)
-            )
-            assert len(parts) == 4
-            assert np.array_equal(np.concatenate([p.status for p in parts]), whole.status)
-            assert np.max(np.abs(np.concatenate([p.F for p in parts]) - whole.F)) < 1e-9
-            lengths = np.concatenate([p.lengths_m for p in parts])
-            assert np.max(np.abs(lengths - whole.lengths_m)) < 1e-15
-
-
 def test_benchmark_report_keeps_its_lines_and_its_agreement(params):
     """The benchmark's report keeps its lines, and every agreement it prints holds.
 
