@@ -27,6 +27,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=150,
         help="frames per movement in the sensitivity study (default: 150)",
     )
+    p.add_argument(
+        "--workers",
+        type=int_at_least(1),
+        default=1,
+        help="processes for the independent parts (sensitivity rows, stability, in vivo"
+        " durations, the other rhythm, figures); same files (default: 1, all in this process)",
+    )
     p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
     add_common(p)
     p.set_defaults(func=run)
@@ -62,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
         figures=figures,
         force=args.force,
         progress=progress,
+        workers=args.workers,
     )
     out = Path(args.out)
     figures_text = ", ".join(summary["figures"]) if summary["figures"] else "no figures"

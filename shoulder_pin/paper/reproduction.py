@@ -41,8 +41,9 @@ from shoulder_pin.paper.cases import (
 )
 from shoulder_pin.paper.checks import qualitative_checks
 from shoulder_pin.paper.literature import PAPER, moment_arm_bands
+from shoulder_pin.paper.parts import Parts
 from shoulder_pin.paper.report import render_report
-from shoulder_pin.paper.sensitivity import Progress, sensitivity
+from shoulder_pin.paper.sensitivity import Progress, collect_rows, sensitivity_rows
 from shoulder_pin.paper.stability import stability_study
 from shoulder_pin.results import TEXT_COLUMN_VALUES, Results
 
@@ -70,6 +71,7 @@ def reproduce(
     figures: bool = True,
     force: bool = False,
     progress: Progress | None = None,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Run section 3 of the paper and write the tables, summary.json, report.md and figures.
 
@@ -81,6 +83,11 @@ def reproduce(
         figures: draw the PNG figures (needs matplotlib, the ``plots`` extra).
         force: overwrite existing outputs.
         progress: called with a short message at each step (the CLI prints them).
+        workers: processes for the independent parts (the sensitivity rows, the stability study,
+            the in vivo durations, the other rhythm, each figure; see
+            :class:`~shoulder_pin.paper.parts.Parts`); 1 computes everything in this process.
+            The files are the same either way (summary.json's ``created`` time aside). The
+            steps are reported in the same order, each when its answer is waited for.
 
     Returns:
         The summary (as written to summary.json).
@@ -104,8 +111,8 @@ def reproduce(
         else [],
         possible=[p.name for p in output_paths(out_dir, figures=True)],
     )
-    with outputs:
-        summary = _compute(params, n_frames, sensitivity_frames, figures, outputs, progress)
+    with outputs, Parts(workers) as parts:
+        summary = _compute(params, n_frames, sensitivity_frames, figures, outputs, progress, parts)
     return summary
 
 
@@ -116,11 +123,26 @@ def _compute(
     figures: bool,
     outputs: OutputSet,
     progress: Progress | None,
+    parts: Parts,
 ) -> dict[str, Any]:
-    """The body of :func:`reproduce`, inside its open output set."""
+    """The body of :func:`reproduce`, inside its open output set; ``parts`` runs the parts."""
     say = progress or (lambda msg: logger.info("%s", msg))
+    other_k = other_rhythm(params.scapular_ratio)
+    # The longest parts first (the pool takes them in order); in one process each is computed
+    # where its answer is asked for below, in the order of the progress messages.
+    drawn = {
+        n: parts.submit(draw_figure, n, params, None, outputs.path(n))
+        for n in (FIGURES[:1] if figures else ())
+    }
+    invivo = parts.submit(invivo_duration_study, params, n_frames)
     say(f"movements: {', '.join(MOVEMENT_NAMES)} (rhythm k = {params.scapular_ratio:.4g})")
     runs = run_movements(params, n_frames)
+    for name in FIGURES[1:] if figures else ():
+        drawn[name] = parts.submit(draw_figure, name, params, runs, outputs.path(name))
+    stability = parts.submit(stability_study, params, sensitivity_frames)
+    other = parts.submit(_rhythm_checks, params, other_k, n_frames)
+    rows = sensitivity_rows(params, sensitivity_frames, parts.submit)
+    distance = parts.submit(load_distance_for, params, PAPER.case_load_R_bw_pct)
     summary: dict[str, Any] = {
         "version": __version__,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -140,25 +162,29 @@ def _compute(
     summary["moment_arm_crossings"] = moment_arm_crossings(params)
     summary["literature_moment_arms"] = literature_comparison(params)
     summary["qualitative"] = qualitative_checks(runs)
-    other_k = other_rhythm(params.scapular_ratio)
     say(f"qualitative checks again with the other reading of the rhythm, k = {other_k:.4g}")
     summary["other_rhythm_k"] = other_k
-    summary["qualitative_other_rhythm"] = qualitative_checks(
-        run_movements(params.with_overrides({"rhythm.scapular_ratio": other_k}), n_frames)
-    )
+    summary["qualitative_other_rhythm"] = other.result()
     say("load distance that gives the paper's loaded 45 deg case")
-    summary["load_distance_for_paper_load_m"] = load_distance_for(params, PAPER.case_load_R_bw_pct)
+    summary["load_distance_for_paper_load_m"] = distance.result()
     say("in vivo stand-in: headline against its duration")
-    summary["invivo_durations"] = invivo_duration_study(params, n_frames)
+    summary["invivo_durations"] = invivo.result()
     summary["sensitivity_frames"] = sensitivity_frames
-    summary["sensitivity"] = sensitivity(params, sensitivity_frames, say)
+    summary["sensitivity"] = collect_rows(rows, say)
     say("stability: off, circle, ellipse, penalty")
-    summary["stability"] = stability_study(params, sensitivity_frames)
+    summary["stability"] = stability.result()
     summary["warnings"] = parameter_warnings(params)
     summary["figures"] = list(FIGURES) if figures else []
 
-    write_outputs(outputs, runs, summary, params, figures=figures, progress=say)
+    write_outputs(outputs, runs, summary, list(drawn.values()), progress=say)
     return summary
+
+
+def _rhythm_checks(params: ModelParameters, k: float, n_frames: int) -> list[dict[str, Any]]:
+    """The qualitative checks on the movements with the rhythm ``k``."""
+    return qualitative_checks(
+        run_movements(params.with_overrides({"rhythm.scapular_ratio": k}), n_frames)
+    )
 
 
 PAPER_RHYTHM_K = 0.5
@@ -182,20 +208,51 @@ def plain(value: Any) -> Any:
     return value
 
 
+def draw_figure(
+    name: str, params: ModelParameters, runs: Mapping[str, Results] | None, path: Path
+) -> Path:
+    """Draw one of :data:`FIGURES` to ``path`` (matplotlib imported here, lazily).
+
+    Args:
+        name: which figure: ``moment_arms.png`` (from ``params`` alone), ``forces.png`` or
+            ``kinematics.png`` (from the movements' ``runs``).
+        params: the model.
+        runs: the movements' results (None for the moment arms).
+        path: where to write the PNG.
+    """
+    from shoulder_pin.viz.plots import plot_forces, plot_kinematics, plot_moment_arms
+
+    if name == FIGURES[0]:
+        elev = np.arange(0.0, 180.0 + 1e-9, 1.0)
+        q = np.zeros((elev.size, 3))
+        q[:, 1] = -np.radians(elev)
+        W = moment_arms(muscle_paths(params, q)).W
+        return plot_moment_arms(
+            elev,
+            W,
+            params.muscle_names,
+            path,
+            literature=moment_arm_bands(),
+            scapular_ratio=params.scapular_ratio,
+        )
+    if runs is None:
+        raise ValueError(f"figure {name!r} needs the movements' results")
+    return (plot_forces if name == FIGURES[1] else plot_kinematics)(runs, path)
+
+
 def write_outputs(
     outputs: OutputSet,
     runs: dict[str, Results],
     summary: dict[str, Any],
-    params: ModelParameters,
+    drawn: list[Any],
     *,
-    figures: bool,
     progress: Progress,
 ) -> None:
     """Write every output of :func:`reproduce` into its open output set (see :func:`output_paths`).
 
-    The one place that writes: the tables, the figures (matplotlib imported here, lazily),
-    report.md and summary.json, into the set's staging directory; the set moves them into place
-    together when :func:`reproduce` leaves it.
+    The one place that writes: the tables, the figures (the parts of ``drawn``, each drawing one
+    of :data:`FIGURES` into the set; none: no figures), report.md and summary.json, into the set's
+    staging directory; the set moves them into place together when :func:`reproduce` leaves it.
     """
     out = outputs.path
     for name, res in runs.items():
@@ -203,23 +260,9 @@ def write_outputs(
         write_table_csv(
             out(f"{name}.csv"), res.columns(), metadata=res.metadata(), codes=TEXT_COLUMN_VALUES
         )
-    if figures:
+    if drawn:
         progress("figures")
-        from shoulder_pin.viz.plots import plot_forces, plot_kinematics, plot_moment_arms
-
-        elev = np.arange(0.0, 180.0 + 1e-9, 1.0)
-        q = np.zeros((elev.size, 3))
-        q[:, 1] = -np.radians(elev)
-        W = moment_arms(muscle_paths(params, q)).W
-        plot_moment_arms(
-            elev,
-            W,
-            params.muscle_names,
-            out(FIGURES[0]),
-            literature=moment_arm_bands(),
-            scapular_ratio=params.scapular_ratio,
-        )
-        plot_forces(runs, out(FIGURES[1]))
-        plot_kinematics(runs, out(FIGURES[2]))
+        for part in drawn:
+            part.result()
     atomic_write_text(out("report.md"), render_report(summary))
     atomic_write_text(out("summary.json"), json.dumps(jsonable(plain(summary)), indent=2) + "\n")

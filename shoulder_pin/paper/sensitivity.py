@@ -9,6 +9,7 @@ from typing import Any
 from shoulder_pin.model.parameters import ModelParameters
 from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.cases import cases_45, headlines, moment_arm_crossings, run_movements
+from shoulder_pin.paper.parts import Parts
 
 Progress = Callable[[str], None]
 
@@ -49,9 +50,30 @@ def sensitivity(
     params: ModelParameters, n_frames: int = 150, progress: Progress | None = None
 ) -> list[dict[str, Any]]:
     """Headline numbers for each value of each ambiguous choice (one choice changed at a time)."""
+    return collect_rows(sensitivity_rows(params, n_frames), progress)
+
+
+def sensitivity_rows(
+    params: ModelParameters,
+    n_frames: int = 150,
+    submit: Callable[..., Any] | None = None,
+) -> list[tuple[str, dict[str, Any], Any]]:
+    """The rows of :func:`sensitivity`, their numbers handed to ``submit`` as parts.
+
+    Args:
+        params: the parameters in force (each row changes one choice).
+        n_frames: frames per movement.
+        submit: runs ``_headline(variant, n_frames)`` as a part (see
+            :class:`~shoulder_pin.paper.parts.Parts`; None: each computed when asked for).
+
+    Returns:
+        Per row: its progress message, its first columns (choice, key, value, default) and the
+        part whose ``result()`` is the rest; the rows equal to the defaults share one part.
+    """
+    submit = submit if submit is not None else Parts().submit
     rows = []
     base = params.summary()
-    base_row: dict[str, Any] | None = None  # the defaults recur in every group: compute once
+    base_part: Any = None  # the defaults recur in every group: compute once
     for label, key, values in SENSITIVITY:
         for value in values:
             if key == "arm.inertia_swap":
@@ -68,15 +90,28 @@ def sensitivity(
                 is_default = (
                     math.isclose(value, current) if isinstance(value, float) else value == current
                 )
-            if progress:
-                progress(f"sensitivity: {label} = {shown}")
-            row = {"choice": label, "key": key, "value": shown, "default": bool(is_default)}
+            head = {"choice": label, "key": key, "value": shown, "default": bool(is_default)}
             variant = params.with_overrides(over)
             if variant.summary() == base:
-                if base_row is None:
-                    base_row = _headline(variant, n_frames)
-                row.update(base_row)
+                if base_part is None:
+                    base_part = submit(_headline, variant, n_frames)
+                part = base_part
             else:
-                row.update(_headline(variant, n_frames))
-            rows.append(row)
+                part = submit(_headline, variant, n_frames)
+            rows.append((f"sensitivity: {label} = {shown}", head, part))
     return rows
+
+
+def collect_rows(
+    rows: list[tuple[str, dict[str, Any], Any]], progress: Progress | None = None
+) -> list[dict[str, Any]]:
+    """The table of :func:`sensitivity` from its :func:`sensitivity_rows`, in order.
+
+    ``progress`` is called with each row's message before its numbers are waited for.
+    """
+    out = []
+    for message, head, part in rows:
+        if progress:
+            progress(message)
+        out.append({**head, **part.result()})
+    return out
