@@ -22,14 +22,15 @@ NOT_YET_SPLIT: set[str] = set()
 # the room itself are always allowed; "__init__" is the package's face and imports everything).
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
+    "allocator": set(),
     "model": set(),
     "solve": set(),
     "io": {"model"},
     "summary": {"model", "solve", "io"},
     "results": {"model", "solve", "io", "summary"},
     "pipeline": {"model", "solve", "io", "results", "summary"},
-    "parallel": {"model", "solve", "io", "results", "summary", "pipeline"},
-    "bench": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},
+    "parallel": {"model", "solve", "io", "results", "summary", "pipeline", "allocator"},
+    "bench": {"model", "solve", "io", "results", "summary", "pipeline", "paper", "allocator"},
     "paper": {"model", "solve", "io", "results", "summary", "pipeline"},
     "studies": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},
     "viz": {"model", "solve", "io", "results", "summary", "pipeline", "paper"},

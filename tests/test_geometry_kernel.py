@@ -25,8 +25,6 @@ if os.environ.get("CI"):
 else:
     pytest.importorskip("numba")
 
-FIELDS = ("length", "arc_angle", "direction_insertion", "direction_origin")
-
 
 def _both(params, q):
     fast = muscle_paths(params, q, kernel="numba")
@@ -38,13 +36,8 @@ def _assert_equal_paths(fast, ref):
     assert fast.compiled is not None and ref.compiled is None
     assert np.array_equal(fast.wrapped, ref.wrapped)
     c = fast.compiled
-    compiled = {
-        "length": c.length,
-        "arc_angle": c.arc,
-        "direction_insertion": c.direction_insertion,
-        "direction_origin": c.direction_origin,
-    }
-    for name in FIELDS:
+    compiled = {"length": c.length, "arc_angle": c.arc, f"direction_{c.side}": c.direction}
+    for name in compiled:
         a, b = compiled[name], getattr(ref.wrap, name)
         assert a.shape == b.shape, name
         scale = max(float(np.max(np.abs(b))), 1e-300)
@@ -75,7 +68,7 @@ def test_compiled_geometry_equals_the_numpy_path_on_the_paper_movements(name):
 
 
 def test_compiled_geometry_equals_the_numpy_path_on_random_poses():
-    """On 5 000 random poses (and a rhythm of 1/3) the two paths agree field by field."""
+    """On 5 000 random poses (a rhythm of 1/3, either force side) the paths agree field by field."""
     rng = np.random.default_rng(7)
     q = np.column_stack(
         [rng.uniform(-np.pi, np.pi, 5000), rng.uniform(-np.pi, 0.0, 5000), rng.uniform(-2, 2, 5000)]
@@ -83,6 +76,7 @@ def test_compiled_geometry_equals_the_numpy_path_on_random_poses():
     for params in (
         load_parameters(),
         load_parameters().with_overrides({"rhythm.scapular_ratio": 1 / 3}),
+        load_parameters().with_overrides({"reaction.force_side": "insertion"}),
     ):
         _assert_equal_paths(*_both(params, q))
 

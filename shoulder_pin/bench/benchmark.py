@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from shoulder_pin.allocator import allocator_description
 from shoulder_pin.bench.kernel_timing import recruitment_kernel_lines
 from shoulder_pin.bench.muscle_count import muscle_count_lines
 from shoulder_pin.bench.naive import analyze_naive
@@ -101,6 +102,7 @@ def run_benchmark(
         f" python {platform.python_version()}, numpy {np.__version__},"
         f" OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', '(unset)')},"
         f" load average {os.getloadavg()[0]:.1f}",
+        f"allocator: {allocator_description()}",
         f"motion: {MOTION}, {n_frames} frames, {len(params.muscle_names)} muscles;"
         f" batched solver: {solver}",
     ]

@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 
 from shoulder_pin import __version__
+from shoulder_pin.allocator import keep_freed_memory
 from shoulder_pin.cli import bench, export_osim, moment_arms, reproduce, simulate, study, view
 from shoulder_pin.cli.messages import EXIT_ERROR, EXIT_STRICT_INFEASIBLE
 from shoulder_pin.errors import InfeasibleRecruitmentError, ShoulderPinError
@@ -65,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``shoulder-pin``; returns the exit code."""
+    keep_freed_memory()  # the command line owns its process (see shoulder_pin.allocator)
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

@@ -38,36 +38,50 @@ def numba_available() -> bool:
 
 
 def _geometry_loop(
-    R, sc, origins, insertions, radii, stage, angles, vec, length, arc, wrap, B, W, end_normal
+    R,
+    sc,
+    origins,
+    insertions,
+    radii,
+    origin_side,
+    length,
+    arc,
+    c_arc,
+    wrap,
+    direction,
+    B,
+    W,
+    end_normal,
 ):
-    """Fill the outputs for every muscle i and frame j; returns the count of samples to redo.
+    """Fill the outputs for every frame j and muscle i; returns the count of samples to redo.
 
-    Frames are the inner loop (contiguous loads and stores; the loop is not vectorized by the
-    compiler, each sample is computed in scalar registers). The transcendental functions are
-    left to NumPy's vectorized ones, far faster than scalar calls here: ``R`` (3, 3, n) is the
-    humerus rotation, ``sc`` (5, n) holds cos theta, sin and cos psi, sin and cos k theta.
-    Stage 0 writes sin(gamma), cos(gamma), r/|O| and r/|I| into ``angles`` (4, m, n), which the
-    caller turns into the arc angle with the NumPy path's formula (in ``arc``). Stage 1 does the
-    rest, writing only what the pipeline needs (fewer streams of stores, which bound the loop's
-    speed): ``vec`` (2, 3, m, n) the directions at the insertion and at the origin, ``length``
-    and ``wrap`` (m, n), B and W (3, m, n), and ``end_normal`` (m, 3) the plane at the last
-    frame. A sample with a point not outside its sphere, not finite, or collinear is counted
-    (then nothing is used).
+    One pass, frames outer, so that every output is written in the order of its (frames-first)
+    layout and each frame's rotation is loaded once. ``R`` (n, 3, 3) is the humerus rotation,
+    ``sc`` (4, n) holds sin and cos psi, sin and cos k theta. The arc angle is written as its sine
+    and cosine, arc = atan2(s, c) with gamma - (alpha_o + alpha_i) expanded, into ``arc`` (s) and
+    ``c_arc`` (c); the caller takes the vectorized atan2 (a scalar one is far slower here) and
+    adds r arc to ``length``. A frame is wrapped where s > 0 (the arc is in (-pi, pi)). Only the
+    force side's directions are written (``origin_side``; the insertion's otherwise), with B, W
+    and ``end_normal`` (m, 3) the plane at the last frame. A sample with a point not outside its
+    sphere, not finite, or collinear is counted (then nothing is used).
     """
-    m, n = origins.shape[0], R.shape[2]
+    n, m = R.shape[0], origins.shape[0]
     bad = 0
-    for i in range(m):
-        r = radii[i]
-        o0, o1, o2 = origins[i, 0], origins[i, 1], origins[i, 2]
-        p0, p1, p2 = insertions[i, 0], insertions[i, 1], insertions[i, 2]
-        for j in range(n):
-            ct, sp, cp, ks, kc = sc[0, j], sc[1, j], sc[2, j], sc[3, j], sc[4, j]
-            ox = o0
+    for j in range(n):
+        sp, cp, ks, kc = sc[0, j], sc[1, j], sc[2, j], sc[3, j]
+        r00, r01, r02 = R[j, 0, 0], R[j, 0, 1], R[j, 0, 2]
+        r10, r11, r12 = R[j, 1, 0], R[j, 1, 1], R[j, 1, 2]
+        r20, r21, r22 = R[j, 2, 0], R[j, 2, 1], R[j, 2, 2]
+        for i in range(m):
+            r = radii[i]
+            o1, o2 = origins[i, 1], origins[i, 2]
+            p0, p1, p2 = insertions[i, 0], insertions[i, 1], insertions[i, 2]
+            ox = origins[i, 0]
             oy = kc * o1 - ks * o2
             oz = ks * o1 + kc * o2
-            ix = R[0, 0, j] * p0 + R[0, 1, j] * p1 + R[0, 2, j] * p2
-            iy = R[1, 0, j] * p0 + R[1, 1, j] * p1 + R[1, 2, j] * p2
-            iz = R[2, 0, j] * p0 + R[2, 1, j] * p1 + R[2, 2, j] * p2
+            ix = r00 * p0 + r01 * p1 + r02 * p2
+            iy = r10 * p0 + r11 * p1 + r12 * p2
+            iz = r20 * p0 + r21 * p1 + r22 * p2
             a = math.sqrt(ox * ox + oy * oy + oz * oz)
             b = math.sqrt(ix * ix + iy * iy + iz * iz)
             inv_a, inv_b = 1.0 / a, 1.0 / b
@@ -79,52 +93,57 @@ def _geometry_loop(
             sin_g = math.sqrt(cx * cx + cy * cy + cz * cz)
             cos_g = uox * uix + uoy * uiy + uoz * uiz
             ok = (a > r) & (b > r) & (a < math.inf) & (b < math.inf) & (sin_g >= COLLINEAR_TOL)
-            bad += 0 if ok else 1
-            if stage == 0:
-                angles[0, i, j], angles[1, i, j] = sin_g, cos_g
-                angles[2, i, j], angles[3, i, j] = r * inv_a, r * inv_b
+            if not ok:
+                bad += 1
                 continue
             inv_s = 1.0 / sin_g
             nx, ny, nz = cx * inv_s, cy * inv_s, cz * inv_s
             if j == n - 1:  # the plane at the last frame: the state a next chunk starts from
                 end_normal[i, 0], end_normal[i, 1], end_normal[i, 2] = nx, ny, nz
-            w = arc[i, j] > 0.0
             seg_o = math.sqrt(a * a - r * r)
             seg_i = math.sqrt(b * b - r * r)
-            co, so = r * inv_a, seg_o * inv_a
+            co, so = r * inv_a, seg_o * inv_a  # cos and sin of alpha_o
             ci, si = r * inv_b, seg_i * inv_b
-            # tangent points: u rotated by +alpha_o (origin) and -alpha_i (insertion) about n
-            tox = r * (uox * co + (ny * uoz - nz * uoy) * so)
-            toy = r * (uoy * co + (nz * uox - nx * uoz) * so)
-            toz = r * (uoz * co + (nx * uoy - ny * uox) * so)
-            tix = r * (uix * ci - (ny * uiz - nz * uiy) * si)
-            tiy = r * (uiy * ci - (nz * uix - nx * uiz) * si)
-            tiz = r * (uiz * ci - (nx * uiy - ny * uix) * si)
+            cb, sb = co * ci - so * si, so * ci + co * si  # cos and sin of alpha_o + alpha_i
+            s = sin_g * cb - cos_g * sb  # sin(gamma - alpha_o - alpha_i)
+            w = s > 0.0
             dx, dy, dz = ox - ix, oy - iy, oz - iz
-            straight = math.sqrt(dx * dx + dy * dy + dz * dz)
-            inv = 1.0 / (straight if straight > 0.0 else 1.0)
-            inv_i = 1.0 / (seg_i if w else 1.0)
-            inv_o = 1.0 / (seg_o if w else 1.0)
-            dix = (tix - ix) * inv_i if w else dx * inv
-            diy = (tiy - iy) * inv_i if w else dy * inv
-            diz = (tiz - iz) * inv_i if w else dz * inv
-            vec[0, 0, i, j], vec[0, 1, i, j], vec[0, 2, i, j] = dix, diy, diz
-            vec[1, 0, i, j] = (ox - tox) * inv_o if w else dx * inv
-            vec[1, 1, i, j] = (oy - toy) * inv_o if w else dy * inv
-            vec[1, 2, i, j] = (oz - toz) * inv_o if w else dz * inv
-            length[i, j] = seg_o + seg_i + r * arc[i, j] if w else straight
-            wrap[i, j] = w
+            if w:
+                # tangent points: u rotated by +alpha_o (origin) and -alpha_i (insertion) about n
+                tox = r * (uox * co + (ny * uoz - nz * uoy) * so)
+                toy = r * (uoy * co + (nz * uox - nx * uoz) * so)
+                toz = r * (uoz * co + (nx * uoy - ny * uox) * so)
+                tix = r * (uix * ci - (ny * uiz - nz * uiy) * si)
+                tiy = r * (uiy * ci - (nz * uix - nx * uiz) * si)
+                tiz = r * (uiz * ci - (nx * uiy - ny * uix) * si)
+                inv_i, inv_o = 1.0 / seg_i, 1.0 / seg_o
+                dix, diy, diz = (tix - ix) * inv_i, (tiy - iy) * inv_i, (tiz - iz) * inv_i
+                dox, doy, doz = (ox - tox) * inv_o, (oy - toy) * inv_o, (oz - toz) * inv_o
+                length[j, i] = seg_o + seg_i
+                arc[j, i], c_arc[j, i] = s, cos_g * cb + sin_g * sb
+            else:
+                straight = math.sqrt(dx * dx + dy * dy + dz * dz)
+                inv = 1.0 / (straight if straight > 0.0 else 1.0)
+                dix, diy, diz = dx * inv, dy * inv, dz * inv
+                dox, doy, doz = dix, diy, diz
+                length[j, i] = straight
+                arc[j, i], c_arc[j, i] = 0.0, 1.0
+            wrap[j, i] = w
+            if origin_side:
+                direction[j, i, 0], direction[j, i, 1], direction[j, i, 2] = dox, doy, doz
+            else:
+                direction[j, i, 0], direction[j, i, 1], direction[j, i, 2] = dix, diy, diz
             # moment per unit tension I x d_I (fixed frame), B = R^T m, W = P B (P = J^T)
             mx = iy * diz - iz * diy
             my = iz * dix - ix * diz
             mz = ix * diy - iy * dix
-            b0 = R[0, 0, j] * mx + R[1, 0, j] * my + R[2, 0, j] * mz
-            b1 = R[0, 1, j] * mx + R[1, 1, j] * my + R[2, 1, j] * mz
-            b2 = R[0, 2, j] * mx + R[1, 2, j] * my + R[2, 2, j] * mz
-            B[0, i, j], B[1, i, j], B[2, i, j] = b0, b1, b2
-            W[0, i, j] = R[1, 0, j] * b0 + ct * b1 + R[1, 2, j] * b2  # row 1 of R is P's row 0
-            W[1, i, j] = cp * b0 + sp * b2
-            W[2, i, j] = b1
+            b0 = r00 * mx + r10 * my + r20 * mz
+            b1 = r01 * mx + r11 * my + r21 * mz
+            b2 = r02 * mx + r12 * my + r22 * mz
+            B[j, 0, i], B[j, 1, i], B[j, 2, i] = b0, b1, b2
+            W[j, 0, i] = r10 * b0 + r11 * b1 + r12 * b2  # row 1 of R is P's row 0
+            W[j, 1, i] = cp * b0 + sp * b2
+            W[j, 2, i] = b1
     return bad
 
 
@@ -158,20 +177,22 @@ def use_numba(kernel: str) -> bool:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class CompiledGeometry:
-    """What the compiled kernel computes, in the NumPy path's shapes (views of its buffers).
+    """What the compiled kernel computes, in the NumPy path's shapes.
 
     Attributes:
         length: path lengths, (n, m) [m]; wrapped: on the sphere, (n, m); arc: arc angle,
-        (n, m) [rad]; direction_insertion, direction_origin: unit directions, (n, m, 3);
-        B, W: moment arms, (n, 3, m) [m] (see :class:`~shoulder_pin.model.moment_arms.MomentArms`);
-        end_normal: the plane normal of each path at the last frame, (m, 3).
+        (n, m) [rad]; side: the force side (``reaction.force_side``) whose directions are kept;
+        direction: unit directions on that side, (n, m, 3) (the other side's are the NumPy
+        path's, on demand); B, W: moment arms, (n, 3, m) [m] (see
+        :class:`~shoulder_pin.model.moment_arms.MomentArms`); end_normal: the plane normal of each
+        path at the last frame, (m, 3).
     """
 
     length: np.ndarray
     wrapped: np.ndarray
     arc: np.ndarray
-    direction_insertion: np.ndarray
-    direction_origin: np.ndarray
+    side: str
+    direction: np.ndarray
     B: np.ndarray
     W: np.ndarray
     end_normal: np.ndarray
@@ -191,35 +212,42 @@ def muscle_geometry(params, q: np.ndarray, R_humerus: np.ndarray) -> CompiledGeo
     """
     if np.any(params.wrap_centres_humerus_m):
         return None
-    q = np.ascontiguousarray(q, dtype=float)
+    q = np.asarray(q, dtype=float)
     n, m = q.shape[0], len(params.muscle_names)
-    directions, length, arc = np.empty((2, 3, m, n)), np.empty((m, n)), np.empty((m, n))
-    wrapped, B, W = np.empty((m, n), dtype=bool), np.empty((3, m, n)), np.empty((3, m, n))
+    length, arc, c_arc = np.empty((n, m)), np.empty((n, m)), np.empty((n, m))
+    wrapped, direction = np.empty((n, m), dtype=bool), np.empty((n, m, 3))
+    B, W, end_normal = np.empty((n, 3, m)), np.empty((n, 3, m)), np.empty((m, 3))
     kq = params.scapular_ratio * q[:, 1]
-    sc = np.stack([np.cos(q[:, 1]), np.sin(q[:, 2]), np.cos(q[:, 2]), np.sin(kq), np.cos(kq)])
-    angles = np.empty((4, m, n))
-    args = (
-        np.ascontiguousarray(np.moveaxis(R_humerus, 0, -1)),
+    sc = np.stack([np.sin(q[:, 2]), np.cos(q[:, 2]), np.sin(kq), np.cos(kq)])
+    radii = np.ascontiguousarray(params.wrap_radii_m, dtype=float)
+    bad = _kernel()(
+        np.ascontiguousarray(R_humerus, dtype=float),
         sc,
         np.ascontiguousarray(params.origins_scapula_m),
         np.ascontiguousarray(params.insertions_humerus_m),
-        np.ascontiguousarray(params.wrap_radii_m, dtype=float),
+        radii,
+        params.force_side == "origin",
+        length,
+        arc,
+        c_arc,
+        wrapped,
+        direction,
+        B,
+        W,
+        end_normal,
     )
-    end_normal = np.empty((m, 3))
-    outputs = (directions, length, arc, wrapped, B, W, end_normal)
-    kernel = _kernel()
-    if kernel(*args, 0, angles, *outputs):
+    if bad:
         return None
-    a = np.arctan2(angles[0], angles[1]) - np.arccos(angles[2]) - np.arccos(angles[3])
-    np.copyto(arc, np.where(a > 0.0, a, 0.0))
-    kernel(*args, 1, angles, *outputs)
+    np.arctan2(arc, c_arc, out=arc)  # 0 where straight (s = 0, c = 1)
+    np.multiply(arc, radii, out=c_arc)
+    length += c_arc  # the wrapped length: the two segments plus r times the arc
     return CompiledGeometry(
-        length=length.T,
-        wrapped=wrapped.T,
-        arc=arc.T,
-        direction_insertion=directions[0].transpose(2, 1, 0),
-        direction_origin=directions[1].transpose(2, 1, 0),
-        B=B.transpose(2, 0, 1),
+        length=length,
+        wrapped=wrapped,
+        arc=arc,
+        side=params.force_side,
+        direction=direction,
+        B=B,
+        W=W,
         end_normal=end_normal,
-        W=W.transpose(2, 0, 1),
     )

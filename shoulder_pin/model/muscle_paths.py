@@ -152,11 +152,12 @@ class MusclePaths:
             side: ``"origin"`` (net force of a muscle wrapped on a humeral sphere: along its
                 origin-side segment) or ``"insertion"`` (along the segment at the insertion).
         """
-        source = self.compiled if self.compiled is not None else self.wrap
+        if self.compiled is not None and side == self.compiled.side:
+            return self.compiled.direction
         if side == "origin":
-            return source.direction_origin
+            return self.wrap.direction_origin
         if side == "insertion":
-            return source.direction_insertion
+            return self.wrap.direction_insertion
         raise ValueError(f"force side {side!r}: must be 'origin' or 'insertion'")
 
 
