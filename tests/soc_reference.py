@@ -53,23 +53,46 @@ def soc_reference(res, stability=None) -> tuple[np.ndarray, np.ndarray]:
     ratios = np.tan(st.half_angles_rad)
     e, lo, hi = p.cost_diagonal, p.f_min_vector_N, p.f_max_N
     n, m = res.F.shape
-    F_out = np.full((n, m), np.nan)
-    feasible = np.zeros(n, dtype=bool)
+    K, t = np.empty((n, 3, m)), np.empty((n, 3))
     for j in range(n):
         e_ap, e_si, normal = G[j].T
         # cone slack s = (R . n, R . e_si / tan a_si, R . e_ap / tan a_ap) = t - K F
         axes = np.stack([normal, e_si / ratios[0], e_ap / ratios[1]])
-        K, t = axes @ D[j].T, axes @ r0[j]
+        K[j], t[j] = axes @ D[j].T, axes @ r0[j]
+    return cone_qp_reference(res.B, res.M, e, lo, hi, -K, t)
+
+
+def cone_qp_reference(A, b, e, lo, hi, C, d) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame: min F^T E F s.t. A F = b, lo <= F <= hi, z = C F + d in the cone |z[1:]| <= z[0].
+
+    Args:
+        A: (n, k, m); b: (n, k); e, lo, hi: (m,) or (n, m); C: (n, 1 + q, m); d: (n, 1 + q).
+
+    Returns:
+        F, shape (n, m) (NaN where infeasible), and feasible, shape (n,).
+
+    Raises:
+        RuntimeError: Clarabel neither solves a frame nor proves it infeasible.
+    """
+    n, k, m = A.shape
+    e, lo, hi = (np.broadcast_to(x, (n, m)) for x in (e, lo, hi))
+    F_out = np.full((n, m), np.nan)
+    feasible = np.zeros(n, dtype=bool)
+    for j in range(n):
         seen = []
         for scaling, equilibrate in _VARIANTS:  # F = scale * u, as reference_qp tries them
-            scale = {"sqrt_e": 1.0 / np.sqrt(e), "f_max": hi, "one": np.ones(m)}[scaling]
-            Pd = 2.0 * e * scale**2
-            rows = [res.B[j] * scale, np.eye(m), -np.eye(m), K * scale]
-            rhs = [res.M[j], hi / scale, -lo / scale, t]
+            scale = {
+                "sqrt_e": 1.0 / np.sqrt(e[j]),
+                "f_max": np.maximum(np.abs(hi[j]), 1.0),
+                "one": np.ones(m),
+            }[scaling]
+            Pd = 2.0 * e[j] * scale**2
+            rows = [A[j] * scale, np.eye(m), -np.eye(m), -C[j] * scale]
+            rhs = [b[j], hi[j] / scale, -lo[j] / scale, d[j]]
             cones = [
-                clarabel.ZeroConeT(3),
+                clarabel.ZeroConeT(k),
                 clarabel.NonnegativeConeT(2 * m),
-                clarabel.SecondOrderConeT(3),
+                clarabel.SecondOrderConeT(C.shape[1]),
             ]
             out = clarabel.DefaultSolver(
                 sparse.csc_matrix(np.diag(Pd / Pd.max())),

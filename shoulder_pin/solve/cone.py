@@ -11,6 +11,13 @@ the cone at z's azimuth w = z[1:] / |z[1:]|,
 and solve again, until every frame's z is inside to ``tol`` (relative to |z|). A frame whose first
 solve is inside gets no cut: with a cone wide enough the answer is exactly the unconstrained one.
 
+Each frame's cuts are its own rows, so a neighbour's face (row by row) says little about a frame
+once their cuts differ. From the second cut on, the engine is given each frame's own last face
+with only its new cut active as a guess (``solve(..., guess=...)``), and the final solve each
+frame's face in its last round: consecutive cuts of a frame are at nearby azimuths, almost
+parallel, and the older ones are usually slack at the new optimum. A guess only proposes; the
+certifier judges every frame as before.
+
 Why the answer is exact: the polyhedron contains the cone, so the optimum over it costs no more
 than the cone's optimum; the certified optimum of the cut problem (the engine's certifier: KKT)
 that also lies in the cone (to ``tol``) is therefore the cone's optimum. A frame whose cut problem
@@ -31,6 +38,7 @@ import logging
 import numpy as np
 
 from shoulder_pin.solve.engine import solve
+from shoulder_pin.solve.predict import face_states
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
 from shoulder_pin.solve.result import Recruitment
 
@@ -147,12 +155,16 @@ def solve_in_cone(
         Frames not solved without the cone keep that answer (no cut).
     """
     opt = cone_options or ConeOptions()
+    eng = options or RecruitmentOptions()
     n = problem.n
     free = free if free is not None else solve(problem, options)
     F = np.array(free.F, dtype=float)
     status = free.status.astype(object)
     azimuths = np.zeros((n, 4, C.shape[1] - 1))  # frame k's cuts: its first count[k] rows
     count = np.zeros(n, dtype=int)
+    # each frame's face (force codes, active rows) in its last solve: the warm start of the next
+    state = np.zeros((n, problem.m), dtype=np.int8)
+    active = np.zeros((n, azimuths.shape[1]), dtype=bool)
     todo = np.arange(n)
     rounds = 0
     while True:
@@ -163,11 +175,24 @@ def solve_in_cone(
             break
         if rounds == azimuths.shape[1]:  # room for more rounds
             azimuths = np.concatenate([azimuths, np.zeros_like(azimuths)], axis=1)
+            active = np.concatenate([active, np.zeros_like(active)], axis=1)
         azimuths[todo, count[todo]] = _azimuth(z[out])
         count[todo] += 1
         G, h = cut_rows(C[todo], d[todo], azimuths[todo], count[todo])
-        rec = solve(_with_rows(problem.take(todo), G, h), options)
+        # From the second cut on, the guess is the frame's last face with its new cut as the one
+        # active row (its earlier cuts, at nearby azimuths, are almost parallel to it and
+        # usually slack at the optimum). The first cut changes the face more: the engine's own
+        # predictions (a neighbour's face, the same single row) do better there.
+        guess = None
+        if rounds:
+            new = np.zeros((todo.size, G.shape[1]), dtype=bool)
+            new[np.arange(todo.size), count[todo] - 1] = True
+            guess = (state[todo], new)
+        sub = _with_rows(problem.take(todo), G, h)
+        rec = solve(sub, options, guess=guess)
         F[todo], status[todo] = rec.F, rec.status
+        st, act = face_states(sub, rec.F, eng.bound_tol_N, eng)
+        state[todo], active[todo, : act.shape[1]] = st, act
         rounds += 1
     cone_infeasible = (free.status == "solved") & (status == "infeasible")
     G, h = cut_rows(C, d, azimuths, count)
@@ -175,7 +200,8 @@ def solve_in_cone(
     if G.shape[1]:
         cut = np.flatnonzero(count > 0)
         full = _with_rows(problem, G, h)
-        final = _merge(free, solve(full.take(cut), options), cut, full)
+        guess = (state[cut], active[cut, : G.shape[1]])
+        final = _merge(free, solve(full.take(cut), options, guess=guess), cut, full)
     F_final = np.array(final.F, dtype=float)
     bad = np.flatnonzero(cone_infeasible & (final.status == "infeasible"))
     if bad.size:

@@ -3,7 +3,8 @@
 :func:`solve` runs on a :class:`~shoulder_pin.solve.problem.RecruitmentProblem` batch:
 
 1. the weighted pseudo-inverse F0 of Eq. 8-9 (closed form, batched); where F0 is within the
-   bounds (and meets G F <= h) it is the optimum;
+   bounds (and meets G F <= h) it is the optimum; then the caller's face guess, if any (a
+   warm start, e.g. from an earlier solve of a nearby problem);
 2. ``solver="auto"``: batched active-set predictions (:mod:`shoulder_pin.solve.predict`): the
    pseudo-inverse's violated bounds, the active set of the nearest solved frame (consecutive
    frames of a movement almost always share it) and primal-dual corrections, each solved in
@@ -49,12 +50,20 @@ SEED_STRIDE = 16
 """Every SEED_STRIDE-th unsolved frame is solved first; the others start from its face."""
 
 
-def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None) -> Recruitment:
+def solve(
+    problem: RecruitmentProblem,
+    options: RecruitmentOptions | None = None,
+    guess: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Recruitment:
     """Solve a batch of recruitment problems; every status is set by the certifier.
 
     Args:
         problem: the batch (see :class:`~shoulder_pin.solve.problem.RecruitmentProblem`).
         options: tolerances and solver (default :class:`RecruitmentOptions`).
+        guess: a caller's face per frame, tried (with corrections) right after the
+            pseudo-inverse by ``solver="auto"``: the force codes (FREE/LOWER/UPPER), shape (n, m),
+            and the active extra rows, shape (n, p) bool (e.g. each frame's face in an earlier
+            solve of a nearby problem). Only a guess: the certifier still judges every frame.
 
     Returns:
         Forces, statuses, multipliers, certificates and diagnostics (:class:`Recruitment`).
@@ -136,6 +145,10 @@ def solve(problem: RecruitmentProblem, options: RecruitmentOptions | None = None
         proven[rows[ok]] = True
         cand.farkas_y[rows[ok]] = y[ok]
 
+    if guess is not None and opt.solver == "auto":
+        todo = np.flatnonzero(~cand.solved)
+        g_state, g_rows = guess
+        predict(problem, sc, todo, g_state[todo], g_rows[todo], cand, opt, first="warm-start")
     todo = np.flatnonzero(~cand.solved)
     if opt.solver == "piqp":
         run_piqp(todo)

@@ -19,11 +19,13 @@ METHODS: tuple[str, ...] = (
     "exact",
     "best-effort",
     "none",
+    "warm-start",
 )
 """The proposer of a frame's F: F0 within the bounds; the face of the pseudo-inverse's violated
 bounds; the face of the nearest solved frame; a primal-dual correction of a guess; PIQP on the
 null-space QP, polished on its active set; the exact active-set method; the best effort of an
-infeasible frame; nothing verified (status ``failed``)."""
+infeasible frame; nothing verified (status ``failed``); the face the caller guessed (a warm
+start)."""
 
 METHOD_CODE: dict[str, int] = {name: i for i, name in enumerate(METHODS)}
 """Index of each proposer in :data:`METHODS` (the engine's working codes)."""
