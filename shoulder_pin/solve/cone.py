@@ -159,7 +159,9 @@ def solve_in_cone(
     n = problem.n
     free = free if free is not None else solve(problem, options)
     F = np.array(free.F, dtype=float)
-    status = free.status.astype(object)
+    solved = free.status == "solved"  # per frame, in its last solve
+    infeasible = np.zeros(n, dtype=bool)
+    violation = np.zeros(n)  # of F, per frame
     azimuths = np.zeros((n, 4, C.shape[1] - 1))  # frame k's cuts: its first count[k] rows
     count = np.zeros(n, dtype=int)
     # each frame's face (force codes, active rows) in its last solve: the warm start of the next
@@ -169,7 +171,8 @@ def solve_in_cone(
     rounds = 0
     while True:
         z = np.einsum("nim,nm->ni", C[todo], F[todo]) + d[todo]
-        out = (status[todo] == "solved") & (cone_violation(z) > opt.tol)
+        violation[todo] = cone_violation(z)
+        out = solved[todo] & (violation[todo] > opt.tol)
         todo = todo[out]
         if todo.size == 0 or rounds == opt.max_rounds:
             break
@@ -190,32 +193,36 @@ def solve_in_cone(
             guess = (state[todo], new)
         sub = _with_rows(problem.take(todo), G, h)
         rec = solve(sub, options, guess=guess)
-        F[todo], status[todo] = rec.F, rec.status
+        F[todo] = rec.F
+        solved[todo], infeasible[todo] = rec.status == "solved", rec.status == "infeasible"
         st, act = face_states(sub, rec.F, eng.bound_tol_N, eng)
         state[todo], active[todo, : act.shape[1]] = st, act
         rounds += 1
-    cone_infeasible = (free.status == "solved") & (status == "infeasible")
-    G, h = cut_rows(C, d, azimuths, count)
+    cone_infeasible = (free.status == "solved") & infeasible
     final = free
-    if G.shape[1]:
-        cut = np.flatnonzero(count > 0)
-        full = _with_rows(problem, G, h)
+    cut = np.flatnonzero(count > 0)
+    if cut.size:
+        G, h = cut_rows(C[cut], d[cut], azimuths[cut], count[cut])
+        G_all = np.zeros((n, G.shape[1], problem.m))  # frames without cuts: rows 0 F <= 1
+        h_all = np.ones((n, G.shape[1]))
+        G_all[cut], h_all[cut] = G, h
+        full = _with_rows(problem, G_all, h_all)
         guess = (state[cut], active[cut, : G.shape[1]])
         final = _merge(free, solve(full.take(cut), options, guess=guess), cut, full)
     F_final = np.array(final.F, dtype=float)
+    residual = final.residual
     bad = np.flatnonzero(cone_infeasible & (final.status == "infeasible"))
     if bad.size:
         logger.info("%d frame(s) infeasible with the cone: least violation", bad.size)
         F_final[bad] = _best_effort(problem.take(bad), C[bad], d[bad], options, opt)
-    violation = cone_violation(np.einsum("nim,nm->ni", C, F_final) + d)
-    final_status = final.status.astype(object)
-    final_status[(final_status == "solved") & (violation > opt.tol)] = "failed"
-    rec = dataclasses.replace(
-        final,
-        F=F_final,
-        status=final_status.astype(final.status.dtype),
-        residual=np.einsum("nkm,nm->nk", problem.A, F_final) - problem.b,
-    )
+        residual = residual.copy()
+        residual[bad] = np.einsum("nkm,nm->nk", problem.A[bad], F_final[bad]) - problem.b[bad]
+    again = np.union1d(cut, bad)  # frames whose F is not the one their violation was taken of
+    z = np.einsum("nim,nm->ni", C[again], F_final[again]) + d[again]
+    violation[again] = cone_violation(z)
+    outside = (final.status == "solved") & (violation > opt.tol)
+    status = np.where(outside, "failed", final.status) if outside.any() else final.status
+    rec = dataclasses.replace(final, F=F_final, status=status, residual=residual)
     report = ConeReport(
         n_cuts=count,
         violation=violation,
@@ -244,9 +251,9 @@ def _merge(free: Recruitment, sub: Recruitment, rows: np.ndarray, full) -> Recru
                 ok = np.all(np.isfinite(free.farkas_y), axis=1)
             pad = np.where(ok[:, None], 0.0, np.nan)
             a = np.concatenate([a, np.repeat(pad, p - a.shape[1], axis=1)], axis=1)
-        out = np.array(a, dtype=object if a.dtype.kind in "US" else a.dtype)
+        out = a.astype(np.result_type(a.dtype, b.dtype))  # strings: room for the longer
         out[rows] = b
-        fields[f.name] = out.astype(str) if a.dtype.kind in "US" else out
+        fields[f.name] = out
     return Recruitment(**fields, problem=full)
 
 
