@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +18,8 @@ from shoulder_pin.model.moment_arms import ROWS
 from shoulder_pin.model.parameters import MUSCLE_NAMES
 from shoulder_pin.paper.literature import PAPER
 from shoulder_pin.paper.movements import MOVEMENTS
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SCHEMA = (
     [
@@ -178,3 +185,29 @@ def test_export_osim_writes_the_current_parameters(tmp_path, capsys):
     assert "exists" in capsys.readouterr().err
     assert out.read_bytes() == before
     assert main(["export-osim", str(tmp_path / "model.xml")]) == 2
+
+
+def test_the_first_run_says_that_numba_compiles_and_later_runs_do_not(tmp_path):
+    """An empty numba cache: simulate says on stderr that it compiles, the next run says nothing."""
+    if os.environ.get("CI"):
+        import numba  # noqa: F401  (CI installs the fast extra)
+    else:
+        pytest.importorskip("numba")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(ROOT)}
+    runs = []
+    for k in range(2):
+        out = str(tmp_path / f"out{k}")
+        runs.append(
+            subprocess.run(
+                [sys.executable, "-m", "shoulder_pin", "simulate", "fast-abduction", "--out", out],
+                capture_output=True,
+                text=True,
+                env=env,
+                timeout=600,
+            )
+        )
+    assert [r.returncode for r in runs] == [0, 0], runs[0].stderr + runs[1].stderr
+    assert re.search(r"compiling the numba kernels", runs[0].stderr)
+    assert re.search(r"numba kernels compiled in \d+ s", runs[0].stderr)
+    assert "numba kernels compiled" not in runs[1].stderr
+    assert "numba" not in runs[0].stdout + runs[1].stdout
