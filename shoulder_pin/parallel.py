@@ -3,24 +3,27 @@
 The chunks are those of :func:`shoulder_pin.pipeline.analyze_chunks`; each worker process starts
 its chunk from the wrap state of the frame before it (see :func:`analyze_parallel`).
 
-A chunk's answer comes back through shared memory, not through the pool's pipe: the worker
-pickles it with protocol 5, its arrays out of band, copies those into a shared-memory segment and
-returns only the segment's name and the pickle's small remainder; the parent copies the arrays
-out (they are ordinary arrays, owned by the caller) and reuses the segment for a later chunk.
-Through the pipe, the full ``Results`` of 50 000 frames (51 MB) cost more than computing it, and
-two workers were slower than one. On Windows, where a segment disappears with its creator's last
-handle, answers go through the pipe as before.
+A chunk's answer does not come back through the pool's pipe: the worker pickles it with protocol
+5, its arrays out of band, writes those arrays into a file of a private temporary directory in
+memory (``/dev/shm`` where there is one) and returns only the file's name and the pickle's small
+remainder. The parent maps the file (copy on write), removes it at once, and builds the answer's
+arrays on the mapping: nothing is copied in the parent, and a page is read only if the caller
+reads it. The memory goes when the last array of the answer goes. Through the pipe, the full
+``Results`` of 50 000 frames (51 MB) cost more than computing it, and two workers were slower
+than one. On Windows, where an open file cannot be removed, answers go through the pipe.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
-import contextlib
+import mmap
 import multiprocessing
 import os
 import pickle
+import shutil
+import tempfile
 from collections.abc import Callable, Iterator, Sequence
-from multiprocessing import shared_memory
+from pathlib import Path
 from typing import Any
 
 from shoulder_pin.model.arm import ArmModel
@@ -33,11 +36,11 @@ from shoulder_pin.solve.recruitment import RecruitmentOptions
 
 _WORKER_ARM: list = []
 
-SHARED_MEMORY = os.name != "nt"
-"""Whether chunk answers come back through shared memory (everywhere but Windows)."""
+MAPPED_FILES = os.name != "nt"
+"""Whether chunk answers come back through memory-mapped files (everywhere but Windows)."""
 
-_HEADROOM = 1.25
-"""A new segment is this much larger than its first answer, so that later chunks fit in it."""
+_ALIGN = 64
+"""Each array starts at a multiple of this many bytes in its file (aligned for NumPy)."""
 
 
 def _analyze_part(job: tuple) -> Any:
@@ -52,110 +55,53 @@ def _analyze_part(job: tuple) -> Any:
     return res if keep is None else keep(res)
 
 
-def _worker_part(job: tuple, slot: tuple[str, int] | None) -> Any:
-    """:func:`_analyze_part` in a worker process, its answer packed into shared memory."""
-    answer = _analyze_part(job)
-    return _packed(answer, slot) if SHARED_MEMORY else answer
+def _worker_part(job: tuple, path: str | None) -> Any:
+    """:func:`_analyze_part` in a worker; its arrays written to ``path`` (None: all pickled).
 
-
-def _packed(obj: Any, slot: tuple[str, int] | None) -> tuple:
-    """``obj`` as (pickle without its buffers, segment name, buffer sizes), in a worker.
-
-    The buffers go into the segment ``slot`` (name, size) if they fit, else into a new one.
+    Returns:
+        (the pickle without its arrays, ``path`` or None if there were none, their offsets and
+        sizes in the file [bytes]); or, with ``path`` None, the answer itself.
     """
+    answer = _analyze_part(job)
+    if path is None:
+        return answer
     buffers: list[pickle.PickleBuffer] = []
-    meta = pickle.dumps(obj, protocol=5, buffer_callback=buffers.append)
+    meta = pickle.dumps(answer, protocol=5, buffer_callback=buffers.append)
     raws = [b.raw() for b in buffers]
-    sizes = [r.nbytes for r in raws]
-    need = sum(sizes)
-    if need == 0:
-        return meta, None, sizes
-    if slot is not None and need <= slot[1]:
-        shm = shared_memory.SharedMemory(name=slot[0])
-    else:
-        shm = shared_memory.SharedMemory(create=True, size=int(_HEADROOM * need) + 4096)
-    try:
-        start = 0
+    spans, start = [], 0
+    for raw in raws:
+        spans.append((start, raw.nbytes))
+        start += -(-raw.nbytes // _ALIGN) * _ALIGN
+    if start == 0:
+        return meta, None, spans
+    with open(path, "wb") as fh:
         for raw in raws:
-            shm.buf[start : start + raw.nbytes] = raw
-            start += raw.nbytes
-    finally:
-        del raws, buffers
-        shm.close()
-    return meta, shm.name, sizes
+            fh.write(raw)
+            fh.write(b"\0" * (-raw.nbytes % _ALIGN))
+    return meta, path, spans
 
 
-class _Segments:
-    """The parent's shared-memory segments: free ones to hand out, and unpacking answers."""
-
-    def __init__(self) -> None:
-        self.free: list[shared_memory.SharedMemory] = []
-        self.lent: dict[concurrent.futures.Future, shared_memory.SharedMemory | None] = {}
-
-    def submit(self, pool: concurrent.futures.Executor, job: tuple) -> concurrent.futures.Future:
-        """Submit ``job`` to ``pool`` with a free segment if there is one (else none)."""
-        shm = self.free.pop() if self.free else None
-        slot = None if shm is None else (shm.name, shm.size)
-        try:
-            future = pool.submit(_worker_part, job, slot)
-        except BaseException:
-            if shm is not None:
-                self.free.append(shm)
-            raise
-        self.lent[future] = shm
-        return future
-
-    def answer(self, future: concurrent.futures.Future) -> Any:
-        """The job's answer, its arrays copied out of shared memory; the segment freed again."""
-        given = self.lent.pop(future)
-        try:
-            packed = future.result()
-        except BaseException:
-            if given is not None:
-                self.free.append(given)
-            raise
-        if not SHARED_MEMORY:
-            return packed
-        meta, name, sizes = packed
-        if name is None:
-            if given is not None:
-                self.free.append(given)
-            return pickle.loads(meta, buffers=[])
-        if given is not None and given.name == name:
-            shm = given
-        else:
-            if given is not None:
-                _drop(given)
-            shm = shared_memory.SharedMemory(name=name)
-        start, copies = 0, []
-        for n in sizes:
-            copies.append(bytearray(shm.buf[start : start + n]))
-            start += n
-        self.free.append(shm)
-        return pickle.loads(meta, buffers=copies)
-
-    def close(self) -> None:
-        """Wait for the jobs still lent a segment (or cancel them), then unlink every segment."""
-        for future in list(self.lent):
-            if not future.cancel():
-                with contextlib.suppress(Exception):  # the caller has an error already, or stopped
-                    self.answer(future)
-            else:
-                given = self.lent.pop(future)
-                if given is not None:
-                    self.free.append(given)
-        for shm in self.free:
-            _drop(shm)
-        self.free.clear()
-
-
-def _drop(shm: shared_memory.SharedMemory) -> None:
-    """Close and unlink a segment (it is gone once no process maps it)."""
-    shm.close()
+def _answer(future: concurrent.futures.Future) -> Any:
+    """A job's answer, its arrays on a copy-on-write mapping of its file (then removed)."""
+    packed = future.result()
+    if not MAPPED_FILES:
+        return packed
+    meta, path, spans = packed
+    if path is None:
+        return pickle.loads(meta, buffers=[bytearray() for _ in spans])
     try:
-        shm.unlink()
-    except FileNotFoundError:  # pragma: no cover - already unlinked
-        pass
+        with open(path, "rb") as fh:
+            view = memoryview(mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_COPY))
+    finally:
+        os.unlink(path)
+    return pickle.loads(meta, buffers=[view[a : a + n] for a, n in spans])
+
+
+def _scratch() -> Path:
+    """A new private directory for the chunks' files: in memory (``/dev/shm``) where possible."""
+    shm = Path("/dev/shm")
+    where = shm if shm.is_dir() and os.access(shm, os.W_OK) else None
+    return Path(tempfile.mkdtemp(prefix="shoulder-pin-chunks-", dir=where))
 
 
 def analyze_parallel(
@@ -180,10 +126,12 @@ def analyze_parallel(
     (memory bounded by them).
 
     What comes back is what a worker sends: by default each chunk's full
-    :class:`~shoulder_pin.results.Results` (the same as :func:`analyze_chunks`'s, about 1 kB
-    per frame with six muscles); with ``keep``, only what ``keep`` returns from it, e.g.
+    :class:`~shoulder_pin.results.Results` (the same numbers as :func:`analyze_chunks`'s, about
+    1 kB per frame with six muscles); with ``keep``, only what ``keep`` returns from it, e.g.
     ``Results.columns`` (the table, 0.6 kB per frame) or a function of your own returning the
-    few arrays you need. The less each chunk sends, the closer two workers come to twice one.
+    few arrays you need. From worker processes, the answer's arrays are writable NumPy arrays on
+    a private copy-on-write mapping of memory the worker filled (see the module's docstring):
+    nothing is copied, and the memory is freed with the last array that uses it.
 
     A worker process takes about 3 s to start here (importing Pinocchio, loading the compiled
     kernels), as long as one core analyses some 400 000 frames: for repeated calls, start the
@@ -238,15 +186,24 @@ def analyze_parallel(
 
 
 def _in_flight(pool: concurrent.futures.Executor, jobs, workers: int) -> Iterator[Any]:
-    """The jobs' answers in order, at most ``2 * workers`` submitted and not yet yielded."""
-    segments = _Segments()
+    """The jobs' answers in order, at most ``2 * workers`` submitted and not yet yielded.
+
+    The chunks' files live in a private directory, removed at the end (also on an error or when
+    the caller stops early: the jobs in flight are cancelled or waited for first).
+    """
+    scratch = _scratch() if MAPPED_FILES else None
     pending: list[concurrent.futures.Future] = []
     try:
-        for job in jobs:
-            pending.append(segments.submit(pool, job))
+        for k, job in enumerate(jobs):
+            path = None if scratch is None else str(scratch / f"chunk-{k}.bin")
+            pending.append(pool.submit(_worker_part, job, path))
             if len(pending) >= 2 * max(workers, 1):
-                yield segments.answer(pending.pop(0))
+                yield _answer(pending.pop(0))
         while pending:
-            yield segments.answer(pending.pop(0))
+            yield _answer(pending.pop(0))
     finally:
-        segments.close()
+        for future in pending:
+            future.cancel()
+        concurrent.futures.wait(pending)
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)

@@ -75,54 +75,36 @@ def test_parallel_chunks_equal_one_call(textbook):
             assert _relative(got, values) < 1e-9 or np.array_equal(got, values), name
 
 
-class _Recorder:
-    """Records every shared-memory segment created, to check that none is left behind."""
+@pytest.mark.skipif(not parallel.MAPPED_FILES, reason="answers go through the pipe here")
+def test_chunk_files_are_removed_and_answers_stay_usable(textbook, monkeypatch):
+    """The chunks' files are gone after the call, and the answers' arrays stay valid and writable.
 
-    def __init__(self, monkeypatch):
-        self.names: list[str] = []
-        real = parallel.shared_memory.SharedMemory
-
-        def make(*args, **kwargs):
-            shm = real(*args, **kwargs)
-            if kwargs.get("create"):
-                self.names.append(shm.name)
-            return shm
-
-        monkeypatch.setattr(parallel.shared_memory, "SharedMemory", make)
-        self.real = real
-
-    def left(self) -> list[str]:
-        """The recorded segments that still exist."""
-        out = []
-        for name in self.names:
-            try:
-                shm = self.real(name=name)
-            except FileNotFoundError:
-                continue
-            shm.close()
-            out.append(name)
-        return out
-
-
-@pytest.mark.skipif(not parallel.SHARED_MEMORY, reason="answers go through the pipe here")
-def test_shared_memory_segments_are_reused_and_removed(textbook, monkeypatch):
-    """Chunk answers reuse a few shared-memory segments, all removed after the call.
-
-    Run on threads (the same code path as processes, in this one): 8 chunks use no more segments
-    than chunks in flight, the answers are one call's, and no segment is left behind, neither
-    after the last chunk nor when the caller stops after the first one.
+    Run on threads (the same code path as processes, in this one): the answers are one call's,
+    their arrays are writable after their files are removed, and the private directory is gone,
+    both after the last chunk and when the caller stops after the first one.
     """
-    rec = _Recorder(monkeypatch)
+    made = []
+    real = parallel._scratch
+
+    def scratch():
+        made.append(real())
+        return made[-1]
+
+    monkeypatch.setattr(parallel, "_scratch", scratch)
     params, motion = textbook, _motion()
     whole = analyze(motion, params)
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         parts = list(analyze_parallel(motion, params, workers=2, chunk_frames=200, executor=pool))
-        assert len(parts) == 8
+        assert len(parts) == 8 and len(made) == 1
+        assert not made[0].exists()
         _same_as_one_call(parts, whole)
-        assert 1 <= len(rec.names) <= 4  # at most 2 * workers chunks in flight
-        assert rec.left() == []
+        F = parts[3].F
+        assert F.flags.writeable and F.flags.aligned
+        F[:] = -1.0  # the caller's own memory now
+        assert np.all(parts[3].recruitment.F == -1.0)
         stream = analyze_parallel(motion, params, workers=2, chunk_frames=200, executor=pool)
         first = next(stream)
-        stream.close()  # the caller stops early: the chunks in flight are waited for, cleaned
+        assert made[1].is_dir()  # the chunks in flight write into it
+        stream.close()  # the caller stops early: the chunks in flight are waited for, removed
+    assert not made[1].exists()
     assert np.array_equal(first.status, whole.status[:200])
-    assert rec.left() == []
