@@ -12,8 +12,6 @@ import math
 from typing import Any, Literal
 
 import numpy as np
-from scipy.interpolate import make_interp_spline, make_smoothing_spline
-from scipy.signal import savgol_filter
 
 from shoulder_pin.errors import MotionError
 
@@ -123,6 +121,8 @@ def smooth_and_differentiate(
     if n < need:
         raise MotionError(f"{n} frames: the smoother ({options.method}) needs at least {need}")
     if options.method == "savgol":
+        from scipy.signal import savgol_filter  # here: importing scipy.signal takes seconds
+
         w = options.window_frames(dt_s)
         out = [
             savgol_filter(q, w, options.polyorder, deriv=d, delta=dt_s, axis=0, mode="interp")
@@ -130,6 +130,8 @@ def smooth_and_differentiate(
         ]
         return out[0], out[1], out[2]
     if options.method == "spline":
+        from scipy.interpolate import make_smoothing_spline
+
         t = dt_s * np.arange(n)
         qs, qd, qdd = (np.empty_like(q) for _ in range(3))
         for j in range(q.shape[1]):
@@ -153,6 +155,8 @@ def uniform_grid(
     n_new = math.floor((t[-1] - t[0]) / step * (1 + 1e-12)) + 1
     t_new = t[0] + step * np.arange(n_new)
     k = min(3, t.size - 1)
+    from scipy.interpolate import make_interp_spline
+
     q_new = make_interp_spline(t, q, k=k, axis=0)(t_new)
     info = {
         "resampled": True,

@@ -3,10 +3,12 @@
 :class:`Parts` is what :func:`~shoulder_pin.paper.reproduction.reproduce` hands its independent
 parts to (the sensitivity rows, the stability study, the in vivo durations, the other rhythm, the
 figures). With one worker each part is computed when its answer is first asked for, in this
-process, exactly as a plain call; with more, every part is submitted at once to a pool of
-``workers`` processes (the "spawn" context, as on Windows and macOS) and its answer waited for
-where it is needed. The answers are the same numbers either way: every part is a pure function
-of its arguments.
+process, exactly as a plain call. With ``workers`` = N > 1, this process is one of the N: every
+part is submitted at once to a pool of N - 1 processes (the "spawn" context, as on Windows and
+macOS), and where this process needs an answer that no worker has started yet, it takes the part
+back and computes it itself. A worker costs a few seconds to start (it imports the package and
+loads the compiled kernels), so this process does not sit idle meanwhile. The answers are the
+same numbers either way: every part is a pure function of its arguments.
 """
 
 from __future__ import annotations
@@ -16,6 +18,20 @@ import multiprocessing
 import signal
 from collections.abc import Callable
 from typing import Any
+
+
+class _Taken:
+    """A part submitted to the pool, taken back by this process if no worker has started it."""
+
+    def __init__(self, future: concurrent.futures.Future, fn: Callable[..., Any], args: tuple):
+        self._future = future
+        self._here = _Deferred(fn, args)
+
+    def result(self) -> Any:
+        """The part's answer: the worker's, or computed here if it was still waiting."""
+        if self._future.cancel():
+            return self._here.result()
+        return self._future.result()
 
 
 class _Deferred:
@@ -43,8 +59,8 @@ class Parts:
     """Where independent parts run: use as a context manager, then :meth:`submit` them.
 
     Args:
-        workers: processes to run the parts on; 1 (or less) computes each part in this process
-            when its answer is asked for, as a plain call would.
+        workers: processes to run the parts on, this one included; 1 (or less) computes each
+            part in this process when its answer is asked for, as a plain call would.
 
     Leaving the context (also on an error or Ctrl-C) cancels the parts not yet started and waits
     for the running ones, so no worker outlives it or writes after it.
@@ -59,7 +75,7 @@ class Parts:
     def __enter__(self) -> Parts:
         if self.workers > 1:
             self._pool = concurrent.futures.ProcessPoolExecutor(
-                self.workers,
+                self.workers - 1,
                 mp_context=multiprocessing.get_context("spawn"),
                 initializer=_ignore_ctrl_c,
             )
@@ -78,4 +94,4 @@ class Parts:
         """
         if self._pool is None:
             return _Deferred(fn, args)
-        return self._pool.submit(fn, *args)
+        return _Taken(self._pool.submit(fn, *args), fn, args)
