@@ -118,8 +118,9 @@ def test_the_movements_with_a_border_equal_piqp_and_the_independent_cone_solve(n
     """On the four movements (300 frames), both borders: the PIQP path's answers, to 1e-6 N.
 
     Identical statuses; solved exactly where Clarabel's cone problem is feasible, with its
-    forces to 1e-4 of the largest force. Where the border binds, the final solve is settled
-    by the warm start on at least 95 % of the cut frames (not by PIQP).
+    forces to 1e-4 of the largest force. Where the border binds, at least 95 % of the cut frames
+    are settled by face predictions (the warm start, a neighbour's face, a correction), not by
+    PIQP or the exact method.
     """
     p = params.with_overrides({"stability.mode": "constraint", "stability.shape": shape})
     motion = builtin_motion(name, 300)
@@ -130,7 +131,8 @@ def test_the_movements_with_a_border_equal_piqp_and_the_independent_cone_solve(n
     _assert_equals_reference(res.recruitment, F_ref, feasible)
     cut = res.cone.n_cuts > 0
     if cut.sum() >= 10:
-        assert np.mean(res.recruitment.method[cut] == "warm-start") >= 0.95
+        faces = ["warm-start", "neighbour", "corrected", "predicted", "pseudo-inverse"]
+        assert np.mean(np.isin(res.recruitment.method[cut], faces)) >= 0.95
 
 
 def test_a_wrong_guess_changes_no_answer():

@@ -13,10 +13,12 @@ solve is inside gets no cut: with a cone wide enough the answer is exactly the u
 
 Each frame's cuts are its own rows, so a neighbour's face (row by row) says little about a frame
 once their cuts differ. From the second cut on, the engine is given each frame's own last face
-with only its new cut active as a guess (``solve(..., guess=...)``), and the final solve each
-frame's face in its last round: consecutive cuts of a frame are at nearby azimuths, almost
-parallel, and the older ones are usually slack at the new optimum. A guess only proposes; the
-certifier judges every frame as before.
+with only its new cut active as a guess (``solve(..., guess=...)``): consecutive cuts of a frame
+are at nearby azimuths, almost parallel, and the older ones are usually slack at the new optimum.
+A guess only proposes; the certifier judges every frame as before. A frame's last round already
+had all its final cuts, so its answer there (forces, multipliers, certificates) is re-certified
+on the problem with every frame's final cuts (the same rows, more padding) instead of solved
+again: the engine's certifier sets every status of that problem in one call.
 
 Why the answer is exact: the polyhedron contains the cone, so the optimum over it costs no more
 than the cone's optimum; the certified optimum of the cut problem (the engine's certifier: KKT)
@@ -37,10 +39,10 @@ import logging
 
 import numpy as np
 
-from shoulder_pin.solve.engine import solve
+from shoulder_pin.solve.engine import certified, solve
 from shoulder_pin.solve.predict import face_states
 from shoulder_pin.solve.problem import RecruitmentOptions, RecruitmentProblem
-from shoulder_pin.solve.result import Recruitment
+from shoulder_pin.solve.result import METHOD_CODE, Recruitment
 
 logger = logging.getLogger(__name__)
 
@@ -167,6 +169,7 @@ def solve_in_cone(
     # each frame's face (force codes, active rows) in its last solve: the warm start of the next
     state = np.zeros((n, problem.m), dtype=np.int8)
     active = np.zeros((n, azimuths.shape[1]), dtype=bool)
+    parts = []  # (frames, the engine's answer to their problem with cuts), round by round
     todo = np.arange(n)
     rounds = 0
     while True:
@@ -193,6 +196,7 @@ def solve_in_cone(
             guess = (state[todo], new)
         sub = _with_rows(problem.take(todo), G, h)
         rec = solve(sub, options, guess=guess)
+        parts.append((todo, rec))
         F[todo] = rec.F
         solved[todo], infeasible[todo] = rec.status == "solved", rec.status == "infeasible"
         st, act = face_states(sub, rec.F, eng.bound_tol_N, eng)
@@ -207,8 +211,7 @@ def solve_in_cone(
         h_all = np.ones((n, G.shape[1]))
         G_all[cut], h_all[cut] = G, h
         full = _with_rows(problem, G_all, h_all)
-        guess = (state[cut], active[cut, : G.shape[1]])
-        final = _merge(free, solve(full.take(cut), options, guess=guess), cut, full)
+        final = _merge(free, _recertified(full.take(cut), cut, parts, eng), cut, full)
     F_final = np.array(final.F, dtype=float)
     residual = final.residual
     bad = np.flatnonzero(cone_infeasible & (final.status == "infeasible"))
@@ -232,25 +235,72 @@ def solve_in_cone(
     return rec, report
 
 
+def _padded(rec: Recruitment, name: str, p: int) -> np.ndarray:
+    """Field ``name`` of rec; the row-wise ones (eta, Farkas z) padded to p columns.
+
+    The padding rows 0 F <= 1 are inactive: their multipliers are 0 where the certificate (KKT,
+    Farkas) exists, NaN where it does not.
+    """
+    a = getattr(rec, name)
+    if name not in ("inequality_multipliers", "farkas_z") or a.shape[1] == p:
+        return a
+    if name == "inequality_multipliers":
+        ok = rec.status == "solved"
+    else:
+        ok = np.all(np.isfinite(rec.farkas_y), axis=1)
+    pad = np.where(ok[:, None], 0.0, np.nan)
+    return np.concatenate([a, np.repeat(pad, p - a.shape[1], axis=1)], axis=1)
+
+
+def _recertified(sub: RecruitmentProblem, rows: np.ndarray, parts, opt) -> Recruitment:
+    """The cut frames ``rows`` (sorted) with their final cuts (``sub``), re-certified.
+
+    Each frame's proposal is the engine's answer of the last round it took part in (the same
+    cuts, fewer padding rows), and the certifier judges it again on ``sub``: the statuses of the
+    problem with every frame's final cuts come from one certification, as from a solve.
+    """
+    fields = {}
+    for f in dataclasses.fields(Recruitment):
+        if f.name in ("problem", "status", "residual"):
+            continue
+        out = None
+        for frames, rec in parts:  # later rounds override earlier ones
+            a = _padded(rec, f.name, sub.p)
+            if out is None:
+                out = np.zeros((rows.size, *a.shape[1:]), dtype=a.dtype)
+            elif a.dtype != out.dtype:
+                out = out.astype(np.result_type(a.dtype, out.dtype))
+            out[np.searchsorted(rows, frames)] = a
+        fields[f.name] = out
+    names, inverse = np.unique(fields["method"], return_inverse=True)
+    codes = np.array([METHOD_CODE[x] for x in names], dtype=np.int8)[inverse]
+    return certified(
+        sub,
+        fields["F"],
+        fields["multipliers"],
+        fields["inequality_multipliers"],
+        fields["farkas_y"],
+        fields["farkas_z"],
+        codes,
+        opt,
+        F0=fields["F0"],
+        rank=fields["rank"],
+        piqp_status=fields["piqp_status"],
+        piqp_diff=fields["piqp_max_abs_diff_N"],
+    )
+
+
 def _merge(free: Recruitment, sub: Recruitment, rows: np.ndarray, full) -> Recruitment:
-    """The free answer with the frames ``rows`` replaced by ``sub`` (their solve with cuts).
+    """The free answer with the frames ``rows`` replaced by ``sub`` (their answer with cuts).
 
     The frames without cuts are the free problem's answers to the problem with cuts too: their
     padded rows 0 F <= 1 are inactive (multiplier 0), so their certificates still hold.
     """
-    p = full.p
     fields = {}
     for f in dataclasses.fields(Recruitment):
         if f.name == "problem":
             continue
-        a, b = getattr(free, f.name), getattr(sub, f.name)
-        if f.name in ("inequality_multipliers", "farkas_z"):
-            # pad the free frames' columns for the cut rows: 0 where the certificate exists
-            ok = free.status == "solved" if f.name == "inequality_multipliers" else None
-            if ok is None:
-                ok = np.all(np.isfinite(free.farkas_y), axis=1)
-            pad = np.where(ok[:, None], 0.0, np.nan)
-            a = np.concatenate([a, np.repeat(pad, p - a.shape[1], axis=1)], axis=1)
+        a, b = _padded(free, f.name, full.p), getattr(sub, f.name)
         out = a.astype(np.result_type(a.dtype, b.dtype))  # strings: room for the longer
         out[rows] = b
         fields[f.name] = out

@@ -203,25 +203,69 @@ def solve(
     never = ~row_all(np.isfinite(cand.F))  # no proposal at all: F0 within the bounds
     cand.F[never] = np.clip(F0[never], lo[never], hi[never])
     np.clip(cand.F, lo, hi, out=cand.F)  # proposals may overshoot a bound by rounding (1e-14 N)
-    cert = certify(problem, cand.F, cand.lam, cand.eta, cand.farkas_y, cand.farkas_z, opt)
+    return certified(
+        problem,
+        cand.F,
+        cand.lam,
+        cand.eta,
+        cand.farkas_y,
+        cand.farkas_z,
+        cand.method,
+        opt,
+        F0=F0,
+        rank=rank,
+        piqp_status=_names(n, piqp_status),
+        piqp_diff=piqp_diff,
+    )
+
+
+def certified(
+    problem: RecruitmentProblem,
+    F: np.ndarray,
+    lam: np.ndarray,
+    eta: np.ndarray,
+    farkas_y: np.ndarray,
+    farkas_z: np.ndarray,
+    method: np.ndarray,
+    opt: RecruitmentOptions,
+    *,
+    F0: np.ndarray,
+    rank: np.ndarray,
+    piqp_status: np.ndarray,
+    piqp_diff: np.ndarray,
+) -> Recruitment:
+    """The answer to ``problem`` from proposals, every status set by the certifier.
+
+    Args:
+        problem: the batch (n frames); F (n, m) [N], lam (n, k), eta (n, p), farkas_y (n, k),
+            farkas_z (n, p): the proposals (NaN rows propose no multipliers or certificate);
+            method: proposer codes (:data:`METHOD_CODE`), shape (n,); opt: the tolerances.
+        F0, rank, piqp_status, piqp_diff: the diagnostics carried into the answer, shape (n, m)
+            and (n,).
+
+    Returns:
+        The :class:`Recruitment`: multipliers only where the KKT conditions hold, certificates
+        only where the Farkas conditions do, method ``none`` where neither is verified.
+    """
+    cert = certify(problem, F, lam, eta, farkas_y, farkas_z, opt)
     solved = cert.kkt_ok
-    method = np.where(solved | cert.farkas_ok, cand.method, METHOD_CODE["none"])
+    method = np.where(solved | cert.farkas_ok, method, METHOD_CODE["none"])
     method[cert.farkas_ok] = METHOD_CODE["best-effort"]
     n_bad = int(np.sum(cert.status == "failed"))
     if n_bad:
         logger.debug("%d frame(s) not verified", n_bad)
     return Recruitment(
-        F=cand.F,
+        F=F,
         status=cert.status,
         method=np.asarray(METHODS)[method],
         residual=cert.residual,
-        multipliers=_only(solved, cand.lam),
-        inequality_multipliers=_only(solved, cand.eta),
-        farkas_y=_only(cert.farkas_ok, cand.farkas_y),
-        farkas_z=_only(cert.farkas_ok, cand.farkas_z),
+        multipliers=_only(solved, lam),
+        inequality_multipliers=_only(solved, eta),
+        farkas_y=_only(cert.farkas_ok, farkas_y),
+        farkas_z=_only(cert.farkas_ok, farkas_z),
         F0=F0,
         rank=rank,
-        piqp_status=_names(n, piqp_status),
+        piqp_status=piqp_status,
         piqp_max_abs_diff_N=piqp_diff,
         problem=problem,
     )
