@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from shoulder_pin.allocator import allocator_description, keep_freed_memory
 from shoulder_pin.bench.machine import machine_scaling
 from shoulder_pin.model.parameters import load_parameters
 from shoulder_pin.paper.movements import builtin_motion
@@ -62,17 +63,20 @@ def main() -> None:
     ap.add_argument("--chunk-frames", type=int, default=50_000)
     ap.add_argument("--repeats", type=int, default=2)
     args = ap.parse_args()
+    keep_freed_memory()  # as the command line does, here and in the workers
     params = load_parameters()
     motion = builtin_motion("slow-abduction-rotation", args.frames)
     warm = builtin_motion("slow-abduction-rotation", 2 * 2000)
     list(analyze_parallel(warm, params, workers=1, chunk_frames=2000))
     print(
         f"analyze_parallel: slow-abduction-rotation, {args.frames} frames, chunks of"
-        f" {args.chunk_frames}; {os.cpu_count()} cores"
+        f" {args.chunk_frames}; {os.cpu_count()} cores; allocator: {allocator_description()}"
     )
     ctx = multiprocessing.get_context("spawn")
     t0 = time.perf_counter()
-    with concurrent.futures.ProcessPoolExecutor(2, mp_context=ctx) as pool:
+    with concurrent.futures.ProcessPoolExecutor(
+        2, mp_context=ctx, initializer=keep_freed_memory
+    ) as pool:
         list(analyze_parallel(warm, params, workers=2, chunk_frames=2000, executor=pool))
         print(f"two workers started, with a first small run: {time.perf_counter() - t0:.2f} s")
         speedups = {}

@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from shoulder_pin.allocator import keep_freed_memory
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.external_loads import ExternalLoad
 from shoulder_pin.model.motion import Motion
@@ -143,8 +144,10 @@ def analyze_parallel(
         chunk_frames: frames per chunk (default: the motion split in ``4 * workers`` chunks of
             at least 5 000 frames).
         executor: a process pool to run the chunks on (kept open by the caller, e.g. a
-            ``concurrent.futures.ProcessPoolExecutor`` with the "spawn" context); None starts
-            ``workers`` processes for this call.
+            ``concurrent.futures.ProcessPoolExecutor`` with the "spawn" context and
+            ``initializer=shoulder_pin.allocator.keep_freed_memory``); None starts ``workers``
+            processes for this call, which keep freed memory for reuse (see
+            :mod:`shoulder_pin.allocator`: they are this call's own processes).
         keep: a function of a chunk's ``Results``, run in the worker, whose answer is yielded
             instead of the ``Results`` (a module-level function, so that it can be pickled);
             None yields the ``Results``.
@@ -181,7 +184,9 @@ def analyze_parallel(
         yield from map(_analyze_part, jobs)
         return
     ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=ctx) as pool:
+    with concurrent.futures.ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=keep_freed_memory
+    ) as pool:
         yield from _in_flight(pool, jobs, workers)
 
 

@@ -128,22 +128,23 @@ def _compute(
     """The body of :func:`reproduce`, inside its open output set; ``parts`` runs the parts."""
     say = progress or (lambda msg: logger.info("%s", msg))
     other_k = other_rhythm(params.scapular_ratio)
-    # Workers take the parts in this order, and this process takes back, in the order it needs
-    # them (the other rhythm, the load distance, the in vivo durations, ...), those no worker
-    # has started; in one process each is computed where its answer is asked for below.
+    # Workers take the parts in this order: the figures first, which this process needs last.
+    # It takes back, in the order it needs them (the other rhythm, the load distance, the in
+    # vivo durations, ...), those no worker has started. In one process each part is computed
+    # where its answer is asked for below.
     drawn = {
         n: parts.submit(draw_figure, n, params, None, outputs.path(n))
         for n in (FIGURES[:1] if figures else ())
     }
+    say(f"movements: {', '.join(MOVEMENT_NAMES)} (rhythm k = {params.scapular_ratio:.4g})")
+    runs = run_movements(params, n_frames)
+    for name in FIGURES[1:] if figures else ():
+        drawn[name] = parts.submit(draw_figure, name, params, runs, outputs.path(name))
     stability = parts.submit(stability_study, params, sensitivity_frames)
     rows = sensitivity_rows(params, sensitivity_frames, parts.submit)
     invivo = parts.submit(invivo_duration_study, params, n_frames)
     distance = parts.submit(load_distance_for, params, PAPER.case_load_R_bw_pct)
     other = parts.submit(_rhythm_checks, params, other_k, n_frames)
-    say(f"movements: {', '.join(MOVEMENT_NAMES)} (rhythm k = {params.scapular_ratio:.4g})")
-    runs = run_movements(params, n_frames)
-    for name in FIGURES[1:] if figures else ():
-        drawn[name] = parts.submit(draw_figure, name, params, runs, outputs.path(name))
     summary: dict[str, Any] = {
         "version": __version__,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
