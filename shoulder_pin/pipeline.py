@@ -29,14 +29,9 @@ from shoulder_pin.io.sidecar import sidecar_path, with_sidecars, write_sidecars
 from shoulder_pin.io.storage import StoTableStream
 from shoulder_pin.model.arm import ArmDynamics, ArmModel
 from shoulder_pin.model.external_loads import ExternalLoad, spatial_forces
+from shoulder_pin.model.frame_kinematics import frame_kinematics
 from shoulder_pin.model.glenoid import cone_map, glenoid_measures, shear_map
-from shoulder_pin.model.joint_reaction import params_glenoid_frame
-from shoulder_pin.model.kinematics import (
-    body_acceleration,
-    body_velocity,
-    euler_to_quaternion_xyzw,
-    singularity_measure,
-)
+from shoulder_pin.model.kinematics import singularity_measure
 from shoulder_pin.model.moment_arms import moment_arms
 from shoulder_pin.model.motion import Motion, motion_slice
 from shoulder_pin.model.muscle_paths import muscle_paths
@@ -125,19 +120,20 @@ def analyze(
     q, qd, qdd = motion.q, motion.qd, motion.qdd
     # Dynamics: the spherical RNEA gives M; Q = P M (tested in test_arm_model) in the body form,
     # RNEA on the Euler chain in the Euler form (where Q is the constraint).
-    w, dw = body_velocity(q, qd), body_acceleration(q, qd, qdd)
+    com = arm.com_humerus_m if arm.n_distal == 0 else None  # the rigid arm's
+    kin = frame_kinematics(params, com, q, qd, qdd)  # each sine and cosine once
     chain = _chain_dynamics(motion, arm, formulation, loads)
     if chain is None:  # the paper's rigid arm without external loads
-        M = arm.spherical_moments(euler_to_quaternion_xyzw(q), w, dw)
+        M = arm.spherical_moments(kin.quat, kin.w, kin.dw)
         Q = arm.generalized_forces(q, qd, qdd) if formulation == "euler" else None
     else:
         M, Q = chain.dynamics.M, chain.dynamics.Q
     _check_finite(motion, M if Q is None else np.concatenate([M, Q], axis=1))
     clock.lap("dynamics")
     paths = muscle_paths(
-        params, q, continuous=continuous, previous=wrap_state, kernel=options.kernel
+        params, q, continuous=continuous, previous=wrap_state, kernel=options.kernel, R=kin.R
     )
-    arms = moment_arms(paths)
+    arms = moment_arms(paths, P=kin.P)
     if Q is None:
         Q = np.einsum("nij,nj->ni", arms.P, M)
     clock.lap("geometry")
@@ -151,13 +147,13 @@ def analyze(
         form = np.where(lock, "body", "euler")
     directions = paths.force_directions(params.force_side)
     if chain is None:
-        acc = arm.com_acceleration_body(paths.R_humerus, w, dw)
+        acc = kin.com_acceleration
         r0 = arm.mass_kg * (acc - params.gravity_vector)  # Eq. 18 with every muscle force zero
     else:
         r0 = chain.dynamics.joint_force_N
         acc = (r0 + chain.external_force_N) / arm.mass_kg + params.gravity_vector
     clock.lap("dynamics")
-    frame = params_glenoid_frame(params, q)
+    frame = kin.glenoid
     rec, cone = _recruit(params, A, b, directions, frame, r0, options)
     clock.lap("recruitment")
     R = r0 - np.einsum("nm,nmi->ni", rec.F, directions)

@@ -39,13 +39,15 @@ class MomentArms:
     names: tuple[str, ...]
 
 
-def moment_arms(paths: MusclePaths) -> MomentArms:
+def moment_arms(paths: MusclePaths, P: np.ndarray | None = None) -> MomentArms:
     """B, P and W for the given paths (vectorized over frames).
 
     B = R^T m and W = P B are written as sums of products of frame vectors, frames last (the
     inner loops run over the frames); B and W are (n, 3, n_muscles) views of those buffers.
+    ``P`` is the projection at ``paths.q`` if already computed, (n, 3, 3) (see
+    :func:`~shoulder_pin.model.kinematics.projection_matrix`).
     """
-    P = projection_matrix(paths.q)
+    P = projection_matrix(paths.q) if P is None else P
     if paths.compiled is not None:
         return MomentArms(B=paths.compiled.B, P=P, W=paths.compiled.W, names=paths.names)
     m = frames_last(paths.moments_about_joint())  # (3, n_muscles, n), fixed frame

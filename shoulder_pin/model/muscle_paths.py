@@ -179,6 +179,7 @@ def muscle_paths(
     scapula_q: np.ndarray | None = None,
     previous: WrapState | None = None,
     kernel: str = "auto",
+    R: np.ndarray | None = None,
 ) -> MusclePaths:
     """Compute the muscle paths for humerus angles q.
 
@@ -195,6 +196,8 @@ def muscle_paths(
         kernel: ``"auto"`` (the compiled geometry where numba is installed and applies),
             ``"numpy"`` or ``"numba"`` (:mod:`shoulder_pin.model.geometry_kernel`); the same
             paths either way.
+        R: the humerus rotations of q if already computed, shape (n, 3, 3) (see
+            :func:`~shoulder_pin.model.kinematics.humerus_rotation`).
 
     Returns:
         The paths (frames on the first axis).
@@ -204,7 +207,7 @@ def muscle_paths(
     """
     q2 = np.atleast_2d(np.asarray(q, dtype=float))
     sq = None if scapula_q is None else np.atleast_2d(np.asarray(scapula_q, dtype=float))
-    R = humerus_rotation(q2)
+    R = humerus_rotation(q2) if R is None else np.asarray(R, dtype=float).reshape(-1, 3, 3)
     geo = muscle_geometry(params, q2, R) if sq is None and use_numba(kernel) else None
     if geo is not None:
         return _compiled_paths(params, q2, R, geo)
