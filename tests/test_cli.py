@@ -187,8 +187,44 @@ def test_export_osim_writes_the_current_parameters(tmp_path, capsys):
     assert main(["export-osim", str(tmp_path / "model.xml")]) == 2
 
 
-def test_the_first_run_says_that_numba_compiles_and_later_runs_do_not(tmp_path):
-    """An empty numba cache: simulate says on stderr that it compiles, the next run says nothing."""
+def _on_a_terminal(argv: list[str], env: dict[str, str]) -> tuple[int, str, str]:
+    """Run ``python -m shoulder_pin ARGV`` with stderr on a pseudo-terminal: (code, stdout, tty)."""
+    import pty
+    import threading
+
+    master, slave = pty.openpty()
+    chunks: list[bytes] = []
+
+    def read() -> None:
+        while True:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # the terminal closed
+                return
+            if not data:
+                return
+            chunks.append(data)
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "shoulder_pin", *argv],
+            stdout=subprocess.PIPE,
+            stderr=slave,
+            text=True,
+            env=env,
+            timeout=600,
+        )
+    finally:
+        os.close(slave)
+    reader.join(timeout=30)
+    os.close(master)
+    return proc.returncode, proc.stdout, b"".join(chunks).decode(errors="replace")
+
+
+def test_a_first_run_at_a_terminal_says_that_numba_compiles(tmp_path):
+    """An empty numba cache, stderr a terminal: simulate says it compiles; cached or piped, not."""
     if os.environ.get("CI"):
         import numba  # noqa: F401  (CI installs the fast extra)
     else:
@@ -196,18 +232,21 @@ def test_the_first_run_says_that_numba_compiles_and_later_runs_do_not(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(ROOT)}
     runs = []
     for k in range(2):
-        out = str(tmp_path / f"out{k}")
-        runs.append(
-            subprocess.run(
-                [sys.executable, "-m", "shoulder_pin", "simulate", "fast-abduction", "--out", out],
-                capture_output=True,
-                text=True,
-                env=env,
-                timeout=600,
-            )
-        )
-    assert [r.returncode for r in runs] == [0, 0], runs[0].stderr + runs[1].stderr
-    assert re.search(r"compiling the numba kernels", runs[0].stderr)
-    assert re.search(r"numba kernels compiled in \d+ s", runs[0].stderr)
-    assert "numba kernels compiled" not in runs[1].stderr
-    assert "numba" not in runs[0].stdout + runs[1].stdout
+        argv = ["simulate", "fast-abduction", "--frames", "20", "--out", str(tmp_path / f"o{k}")]
+        runs.append(_on_a_terminal(argv, env))
+    assert [code for code, _, _ in runs] == [0, 0], runs
+    first, second = runs[0][2], runs[1][2]
+    assert "compiling the numba kernels" in first
+    assert re.search(r"numba kernels compiled in \d+ s", first)
+    assert "numba kernels" not in second
+    assert "numba" not in runs[0][1] + runs[1][1]
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "other-cache")  # empty again, but stderr a pipe
+    argv = ["simulate", "fast-abduction", "--frames", "20", "--out", str(tmp_path / "o2")]
+    piped = subprocess.run(
+        [sys.executable, "-m", "shoulder_pin", *argv],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert piped.returncode == 0 and "numba kernels" not in piped.stderr

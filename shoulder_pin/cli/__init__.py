@@ -76,7 +76,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         if args.command in ANALYSING:
-            warm_kernels()  # says so on stderr when numba compiles (the first run)
+            warm_kernels()  # says so on a terminal when numba compiles (the first run)
         return int(args.func(args))
     except InfeasibleRecruitmentError as exc:
         if args.debug:

@@ -2,25 +2,22 @@
 
 With the ``fast`` extra, numba compiles the geometry and recruitment kernels the first time they
 run after an install and caches them next to the package (in ``__pycache__``, or under
-``NUMBA_CACHE_DIR``). That takes seconds: without a word, a user's first ``shoulder-pin simulate``
-would seem to hang. So the commands that analyse run the kernels once on a short built-in
-movement first: if that is not over within :data:`NOTICE_AFTER_S`, a line on stderr says what
-is happening, and when anything was compiled a second line says how long it took. Later runs
-load the cache (no line). The worker processes of ``study`` and ``--workers`` then load the
-cache the parent wrote instead of each compiling its own.
+``NUMBA_CACHE_DIR``). That takes seconds (14 s here): without a word, a user's first
+``shoulder-pin simulate`` at a terminal would seem to hang. So when stderr is a terminal and a
+kernel has no cache yet, the commands that analyse say so, compile the kernels on a short
+built-in movement, and say how long it took. Nothing is printed otherwise: not when the cache is
+there, and not into pipes and logs (whose readers parse stderr), where the kernels compile on
+first use as before.
 """
 
 from __future__ import annotations
 
+import os
 import sys
-import threading
 import time
 
 ANALYSING = ("reproduce", "simulate", "moment-arms", "study", "bench", "view")
-"""The subcommands that run the kernels (and so warm them first)."""
-
-NOTICE_AFTER_S = 1.0
-"""Seconds of warm-up after which the notice is printed."""
+"""The subcommands that run the kernels (and so may compile them first)."""
 
 
 def _dispatchers() -> list:
@@ -35,43 +32,48 @@ def _misses(dispatchers: list) -> int:
     return sum(sum(d.stats.cache_misses.values()) for d in dispatchers)
 
 
-def warm_kernels() -> float | None:
-    """Run the compiled kernels once, saying so on stderr if it takes a while.
+def _uncached(dispatcher) -> bool:
+    """No compiled code in this process and no cache index on disk (numba's own layout)."""
+    if dispatcher.overloads:
+        return False
+    try:
+        return not os.path.exists(dispatcher._cache._cache_file._index_path)
+    except AttributeError:  # another numba's internals: say nothing
+        return False
+
+
+def warm_kernels(stream=None) -> float | None:
+    """Compile the kernels now, saying so on ``stream``, if they have no cache and it is a TTY.
+
+    Args:
+        stream: where to say it (default: stderr).
 
     Returns:
-        The seconds it took when something was compiled (not found in the cache); None when
-        numba is not installed or everything came from the cache.
+        The seconds it took when something was compiled; None when nothing was done (numba not
+        installed, the kernels cached or compiled already, or the stream not a terminal).
     """
+    stream = sys.stderr if stream is None else stream
     from shoulder_pin.model.geometry_kernel import numba_available
 
-    if not numba_available():
+    if not numba_available() or not stream.isatty():
+        return None
+    dispatchers = _dispatchers()
+    if not any(_uncached(d) for d in dispatchers):
         return None
     from shoulder_pin.paper.movements import builtin_motion
     from shoulder_pin.pipeline import analyze
 
-    done = threading.Event()
-
-    def notice() -> None:
-        if not done.wait(NOTICE_AFTER_S):
-            print(
-                "shoulder-pin: compiling the numba kernels (the fast extra; once after"
-                " installing, cached afterwards)...",
-                file=sys.stderr,
-                flush=True,
-            )
-
+    print(
+        "shoulder-pin: compiling the numba kernels (the fast extra; once after installing,"
+        " cached afterwards)...",
+        file=stream,
+        flush=True,
+    )
     start = time.perf_counter()
-    dispatchers = _dispatchers()
     before = _misses(dispatchers)
-    thread = threading.Thread(target=notice, daemon=True)
-    thread.start()
-    try:
-        analyze(builtin_motion("slow-abduction-rotation", n_frames=40), kernel="numba")
-    finally:
-        done.set()
-        thread.join()
+    analyze(builtin_motion("slow-abduction-rotation", n_frames=40), kernel="numba")
+    elapsed = time.perf_counter() - start
     if _misses(dispatchers) == before:
         return None
-    elapsed = time.perf_counter() - start
-    print(f"shoulder-pin: numba kernels compiled in {elapsed:.0f} s", file=sys.stderr)
+    print(f"shoulder-pin: numba kernels compiled in {elapsed:.0f} s", file=stream, flush=True)
     return elapsed

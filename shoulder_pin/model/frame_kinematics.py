@@ -74,7 +74,7 @@ def frame_kinematics(
     w[:, 1] = w1 = ct * d0 + d2
     w[:, 2] = w2 = -st * cp * d0 + sp * d1
     dw = np.empty((n, 3))
-    with np.errstate(over="ignore", invalid="ignore"):  # as body_acceleration
+    with np.errstate(over="ignore", invalid="ignore"):  # the pipeline names such frames
         dw[:, 0] = e0 = st * sp * a0 + cp * a1 + ((d1 * ct * sp + d2 * st * cp) * d0 - d2 * sp * d1)
         dw[:, 1] = e1 = ct * a0 + a2 + -d1 * st * d0
         dw[:, 2] = e2 = (
@@ -97,15 +97,16 @@ def frame_kinematics(
                 P[:, 0, k] = entry  # P's first row is R's second
     P[:, 1, 0], P[:, 1, 2], P[:, 2, 1] = cp, sp, 1.0
     acc = None
-    if com_humerus_m is not None:
+    if com_humerus_m is not None:  # absurd velocities overflow quietly here too (see dw)
         c = np.asarray(com_humerus_m, dtype=float)
-        ux, uy, uz = w1 * c[2] - w2 * c[1], w2 * c[0] - w0 * c[2], w0 * c[1] - w1 * c[0]
-        ax = e1 * c[2] - e2 * c[1] + w1 * uz - w2 * uy
-        ay = e2 * c[0] - e0 * c[2] + w2 * ux - w0 * uz
-        az = e0 * c[1] - e1 * c[0] + w0 * uy - w1 * ux
         acc = np.empty((n, 3))
-        for i, (r0, r1, r2) in enumerate(rows):
-            acc[:, i] = r0 * ax + r1 * ay + r2 * az
+        with np.errstate(over="ignore", invalid="ignore"):
+            ux, uy, uz = w1 * c[2] - w2 * c[1], w2 * c[0] - w0 * c[2], w0 * c[1] - w1 * c[0]
+            ax = e1 * c[2] - e2 * c[1] + w1 * uz - w2 * uy
+            ay = e2 * c[0] - e0 * c[2] + w2 * ux - w0 * uz
+            az = e0 * c[1] - e1 * c[0] + w0 * uy - w1 * ux
+            for i, (r0, r1, r2) in enumerate(rows):
+                acc[:, i] = r0 * ax + r1 * ay + r2 * az
     G0 = rot_x(params.glenoid_inferior_tilt_rad) @ rot_y(-params.glenoid_posterior_tilt_rad)
     G = np.empty((n, 3, 3))  # Rx(k theta) G0, entry by entry
     for i in range(3):
