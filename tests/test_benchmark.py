@@ -9,7 +9,7 @@ from shoulder_pin.bench.naive import analyze_naive
 from shoulder_pin.model.arm import ArmModel
 from shoulder_pin.model.presets import PRESETS
 from shoulder_pin.paper.movements import builtin_motion
-from shoulder_pin.pipeline import analyze, analyze_chunks, analyze_to_csv, motion_slice
+from shoulder_pin.pipeline import STAGES, analyze, analyze_chunks, analyze_to_csv, motion_slice
 from shoulder_pin.solve.recruitment import RecruitmentOptions
 
 
@@ -107,6 +107,8 @@ def test_benchmark_report_keeps_its_lines_and_its_agreement(params):
     if "not installed" not in kernels:
         assert float(re.search(r"max \|dF\| = (\S+) N", kernels)[1]) < 1e-9
         assert "status mismatches = 0" in kernels
+        ratios = next(line for line in lines if line.startswith("  NumPy/numba per stage:"))
+        assert re.findall(r"(\w+) \d+\.\d", ratios) == list(STAGES)  # every stage's ratio
     so = next(line for line in lines if line.startswith("OpenSim"))
     if os.environ.get("CI") or importlib.util.find_spec("opensim") is not None:
         assert re.search(r"for 1[12] frames = [\d.,]+ frames/s", so), so

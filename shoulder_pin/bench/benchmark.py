@@ -151,7 +151,7 @@ def run_benchmark(
         f" maxrss {maxrss_kb / 1024:.1f} MiB (process)",
         *recruitment_kernel_lines(rec.problem, options, repeats),
         *stability_lines(motion, params, arm, options, fps_b),
-        *kernel_lines(motion, params, arm, options, repeats, best, res),
+        *kernel_lines(motion, params, arm, options, repeats, (best, best_t, res)),
         *opensim_lines(motion, params, so_frames, fps_b),
     ]
     if muscle_count:
@@ -160,10 +160,16 @@ def run_benchmark(
     return lines
 
 
-def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
-    """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present)."""
+def kernel_lines(motion, params, arm, options, repeats, compiled) -> list[str]:
+    """The batched pipeline with the NumPy kernels beside the compiled ones (numba, if present).
+
+    ``compiled`` is the default run's (seconds, timings, results). Each stage's NumPy/numba
+    ratio is printed: a compiled kernel must add 3x on the stage it replaces (the geometry, the
+    recruitment); the dynamics and the reaction are NumPy and Pinocchio either way.
+    """
     if not numba_available():
         return ["kernels: numba is not installed (the fast extra): NumPy kernels only"]
+    best, split_nb, res = compiled
     t_np, split, res_np, cpu_np = _best_run(motion, params, arm, options, repeats, "numpy")
     cmp = compare(res.F, res.status, res_np.F, res_np.status)
     n = motion.n_frames
@@ -172,6 +178,10 @@ def kernel_lines(motion, params, arm, options, repeats, best, res) -> list[str]:
         f" (CPU {cpu_np:.3f} s): ratio {t_np / best:.2f}; max |dF| = {cmp['max_dF_N']:.2e} N,"
         f" status mismatches = {cmp['status_mismatches']}",
         "  NumPy only, split: " + ", ".join(f"{k} {split.get(k, 0.0):.3f} s" for k in STAGES),
+        "  NumPy/numba per stage: "
+        + ", ".join(
+            f"{k} {split.get(k, 0.0) / max(split_nb.get(k, 0.0), 1e-12):.1f}" for k in STAGES
+        ),
     ]
 
 
