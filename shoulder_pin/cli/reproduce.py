@@ -31,8 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=int_at_least(1),
         default=1,
-        help="processes for the independent parts (sensitivity rows, stability, in vivo"
-        " durations, the other rhythm, figures); same files (default: 1, all in this process)",
+        help="processes, this one included, for the independent parts (sensitivity rows,"
+        " stability, in vivo durations, the other rhythm, figures); the same files"
+        " (default: 1, all in this process)",
     )
     p.add_argument("--strict", action="store_true", help="exit 3 if any frame is infeasible")
     add_common(p)

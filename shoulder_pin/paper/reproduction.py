@@ -83,8 +83,8 @@ def reproduce(
         figures: draw the PNG figures (needs matplotlib, the ``plots`` extra).
         force: overwrite existing outputs.
         progress: called with a short message at each step (the CLI prints them).
-        workers: processes for the independent parts (the sensitivity rows, the stability study,
-            the in vivo durations, the other rhythm, each figure; see
+        workers: processes, this one included, for the independent parts (the sensitivity
+            rows, the stability study, the in vivo durations, the other rhythm, each figure; see
             :class:`~shoulder_pin.paper.parts.Parts`); 1 computes everything in this process.
             The files are the same either way (summary.json's ``created`` time aside). The
             steps are reported in the same order, each when its answer is waited for.
