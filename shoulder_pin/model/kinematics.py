@@ -129,20 +129,9 @@ def projection_matrix(q: np.ndarray) -> np.ndarray:
         q: (phi, theta, psi), shape (..., 3) [rad].
 
     Returns:
-        P, shape (..., 3, 3) [-]; rows are the phi, theta, psi components (the transpose of
-        :func:`body_jacobian` written out entry by entry).
+        P, shape (..., 3, 3) [-]; rows are the phi, theta, psi components.
     """
-    q = np.asarray(q, dtype=float)
-    st, ct = np.sin(q[..., 1]), np.cos(q[..., 1])
-    sp, cp = np.sin(q[..., 2]), np.cos(q[..., 2])
-    P = np.zeros((*q.shape[:-1], 3, 3))
-    P[..., 0, 0] = st * sp
-    P[..., 0, 1] = ct
-    P[..., 0, 2] = -st * cp
-    P[..., 1, 0] = cp
-    P[..., 1, 2] = sp
-    P[..., 2, 1] = 1.0
-    return P
+    return np.swapaxes(body_jacobian(q), -1, -2)
 
 
 def singularity_measure(q: np.ndarray) -> np.ndarray:
