@@ -135,6 +135,29 @@ def _run_files(out: Path) -> tuple[float, float]:
     return meta["parameters"]["load.mass_kg"], sto_params["load.mass_kg"]
 
 
+def test_a_ctrl_c_caught_in_a_callback_still_stops_the_run(capsys) -> None:
+    """A Ctrl-C raised in a finalizer reaches the main flow, and nothing is printed.
+
+    CI once saw one land in an import lock's weakref callback: Python printed "Exception ignored"
+    with a traceback, and the run went on.
+    """
+    from shoulder_pin.cli.messages import redelivered_interrupts
+
+    class Finalizer:
+        def __del__(self):
+            raise KeyboardInterrupt
+
+    previous = sys.unraisablehook
+    deadline = time.monotonic() + 60.0
+    with pytest.raises(KeyboardInterrupt), redelivered_interrupts():
+        Finalizer()  # dropped at once: __del__ raises where nothing can catch it
+        while time.monotonic() < deadline:  # the interrupt raised again arrives here
+            pass
+    assert time.monotonic() < deadline
+    assert "Exception ignored" not in capsys.readouterr().err
+    assert sys.unraisablehook is previous  # the hook is put back
+
+
 @pytest.mark.parametrize("delay_s", [0.0, 0.7, 2.0, 4.0])
 def test_ctrl_c_at_any_moment_leaves_the_old_files_or_the_new_ones(tmp_path, delay_s) -> None:
     """SIGINT during `simulate --sto --force` over an earlier run: old files or new, never a mix.

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from shoulder_pin import __version__
 from shoulder_pin.allocator import keep_freed_memory
 from shoulder_pin.cli import bench, export_osim, moment_arms, reproduce, simulate, study, view
-from shoulder_pin.cli.messages import EXIT_ERROR, EXIT_STRICT_INFEASIBLE
+from shoulder_pin.cli.messages import EXIT_ERROR, EXIT_STRICT_INFEASIBLE, redelivered_interrupts
 from shoulder_pin.cli.warmup import ANALYSING, warm_kernels
 from shoulder_pin.errors import InfeasibleRecruitmentError, ShoulderPinError
 
@@ -75,9 +75,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        if args.command in ANALYSING:
-            warm_kernels()  # says so on a terminal when numba compiles (the first run)
-        return int(args.func(args))
+        with redelivered_interrupts():  # a Ctrl-C caught in a callback still stops the run
+            if args.command in ANALYSING:
+                warm_kernels()  # says so on a terminal when numba compiles (the first run)
+            return int(args.func(args))
     except InfeasibleRecruitmentError as exc:
         if args.debug:
             raise

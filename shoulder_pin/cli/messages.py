@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import _thread
 import contextlib
 import sys
+import threading
 from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
@@ -69,3 +71,32 @@ def progress_bar(total: int, unit: str) -> Iterator[Callable[[int, int], None]]:
             bar.update(done - bar.n)
 
         yield progress
+
+
+@contextlib.contextmanager
+def redelivered_interrupts() -> Iterator[None]:
+    """Within the block, a Ctrl-C that Python could not raise is sent again.
+
+    A KeyboardInterrupt that lands in a callback (a finalizer, an import lock's weakref) cannot
+    propagate: Python prints "Exception ignored ... Traceback" and the run goes on as if no key
+    were pressed. Here the interrupt is raised again (``_thread.interrupt_main``, from another
+    thread 5 ms later, so that it does not land in this hook), so that it reaches the main flow
+    at its next step and the run stops as for any other Ctrl-C (its outputs whole or not at
+    all). Other unraisable exceptions go to the hook that was there.
+    """
+    previous = sys.unraisablehook
+
+    def hook(unraisable) -> None:
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+            # from another thread, a moment later: raised here it would be lost in this hook
+            timer = threading.Timer(0.005, _thread.interrupt_main)
+            timer.daemon = True
+            timer.start()
+            return
+        previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    finally:
+        sys.unraisablehook = previous
